@@ -62,6 +62,7 @@ def kernel_call_overhead_us(calls: int = 2000) -> float:
     ki = kernel_inputs(model)
     groups = (ki.nm, ki.newton, ki.track, ki.compliance, ki.vehicle, ki.contacts, ki.voids)
     args = (*groups, ki.support, initial_state(model), outputs(model), envelopes(model))
+    args = (*args, ki.active)
     best = float("inf")
     for _ in range(5):
         t0 = time.perf_counter()

@@ -7,6 +7,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from trackvib.solver.kernel import (
+    ActiveRange,
     Compliance,
     Contacts,
     Envelopes,
@@ -197,6 +198,7 @@ def test_linear_steps_under_a_prescribed_load_match_dense_newmark():
             state,
             outputs,
             envelopes,
+            ActiveRange(0, N_T, 0, support.sl_w.size),
         )
         assert status == -1 and it_max == 0 and it_total == 0
         u, v, a = u0, v0, a0
@@ -270,6 +272,7 @@ def test_hertz_wheel_step_satisfies_hertz_law_and_the_coupled_newmark_equations(
         state,
         outputs,
         envelopes,
+        ActiveRange(0, N_T, 0, support.sl_w.size),
     )
     assert status == -1 and it_max >= 1
     P = state.P[0]

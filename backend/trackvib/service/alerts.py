@@ -76,7 +76,13 @@ def _audit(row: AlertRow, by: str | None, action: str, before: dict, comment: st
     session = object_session(row)
     if session is not None:
         audit.record(
-            session, by, action, "alert", row.id, before=before, after=_state(row),
+            session,
+            by,
+            action,
+            "alert",
+            row.id,
+            before=before,
+            after=_state(row),
             comment=comment,
         )
 

@@ -237,8 +237,10 @@ def cmd_users(args: argparse.Namespace) -> int:
                 print(f"{'id':>4}  {'name':<24} {'role':<9} {'state':<9} created")
                 for r in rows:
                     state = "disabled" if r.disabled else "active"
-                    print(f"{r.id:>4}  {r.name:<24} {r.role:<9} {state:<9} "
-                          f"{r.created_at:%Y-%m-%d %H:%M}")
+                    print(
+                        f"{r.id:>4}  {r.name:<24} {r.role:<9} {state:<9} "
+                        f"{r.created_at:%Y-%m-%d %H:%M}"
+                    )
     except store.AuthError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
@@ -264,8 +266,10 @@ def cmd_token(args: argparse.Namespace) -> int:
                 user = store.create_user(s, args.user, args.role, by="cli")
                 print(f"added user {args.user} ({args.role}, token only)")
             row, secret = store.create_token(s, user, args.role, args.name, by="cli")
-            print(f"token {row.id} {row.name!r} for {user.name} ({row.role}); "
-                  "shown only once, stored hashed:")
+            print(
+                f"token {row.id} {row.name!r} for {user.name} ({row.role}); "
+                "shown only once, stored hashed:"
+            )
             token_line = secret
         print(token_line, flush=True)  # the last line of stdout, after the commit
     except store.AuthError as err:

@@ -177,7 +177,8 @@ def compute(
     start = starting_recording(session, study)
     base: dict[str, Any] = {
         "recording_id": None if start is None else start.id,
-        "recorded_on": None if start is None or start.recorded_on is None
+        "recorded_on": None
+        if start is None or start.recorded_on is None
         else start.recorded_on.isoformat(),
     }
     sections = [

@@ -47,7 +47,11 @@ def ensure_default_limit_set(session: Session, name: str = "default") -> LimitSe
         session.add(row)
         audit.save_version(session, row, audit.SYSTEM)
         audit.record(
-            session, audit.SYSTEM, "limit_set.create", "limit_set", name,
+            session,
+            audit.SYSTEM,
+            "limit_set.create",
+            "limit_set",
+            name,
             after=audit.limit_set_state(row),
         )
     else:
@@ -59,8 +63,13 @@ def ensure_default_limit_set(session: Session, name: str = "default") -> LimitSe
             row.version = (row.version or 1) + 1
             audit.save_version(session, row, audit.SYSTEM)
             audit.record(
-                session, audit.SYSTEM, "limit_set.replace", "limit_set", row.name,
-                before=before, after=audit.limit_set_state(row),
+                session,
+                audit.SYSTEM,
+                "limit_set.replace",
+                "limit_set",
+                row.name,
+                before=before,
+                after=audit.limit_set_state(row),
                 comment="quantities added from default_limits.json",
             )
     session.flush()

@@ -331,9 +331,13 @@ class StudyRow(Base):
     finished_at: Mapped[datetime | None] = mapped_column(UtcDateTime())
 
     jobs: Mapped[list[JobRow]] = relationship(
-        cascade="all, delete-orphan", passive_deletes=True, lazy="select",
+        cascade="all, delete-orphan",
+        passive_deletes=True,
+        lazy="select",
         order_by="JobRow.id",
     )
+
+
 class LineRow(Base):
     """A railway line: its current version; every version's track and sections are kept in
     line_versions (results keep the version they ran on)."""
@@ -409,9 +413,7 @@ class ForecastRow(Base):
     __tablename__ = "forecasts"
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    study_id: Mapped[int] = mapped_column(
-        ForeignKey("studies.id", ondelete="CASCADE"), index=True
-    )
+    study_id: Mapped[int] = mapped_column(ForeignKey("studies.id", ondelete="CASCADE"), index=True)
     line_id: Mapped[str] = mapped_column(String(64), index=True)
     model: Mapped[str] = mapped_column(String(64))
     params: Mapped[dict[str, Any] | None] = mapped_column(JSON)

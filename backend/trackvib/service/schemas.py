@@ -466,6 +466,16 @@ ResultSection: type[BaseModel] = create_model(
 )
 
 
+class MovingWindowInfo(BaseModel):
+    """The moving window of a run: how many segments (each factorises its own active stretch),
+    the step-weighted share of the track's DOFs integrated, the largest active block."""
+
+    model_config = _RESULT_CONFIG
+    segments: int
+    active_share: float
+    largest_active_dofs: int
+
+
 class RunInfo(BaseModel):
     """How the run went (figures of the solve, the step it used, warnings)."""
 
@@ -480,6 +490,9 @@ class RunInfo(BaseModel):
     time_step_s: float | None = None
     duration_s: float | None = None
     output_interval_s: float | None = None
+    moving_window: MovingWindowInfo | None = Field(
+        None, description="the window that moved with the train; null: the whole track"
+    )
     warnings: list[str] = Field(default_factory=list)
 
 

@@ -107,9 +107,7 @@ def cross_site_refusal(
 class BrowserSecurity:
     """Pure ASGI middleware: trusted hosts, cross-site refusal, security headers."""
 
-    def __init__(
-        self, app, allowed_hosts: Iterable[str], cors_origins: Iterable[str] = ()
-    ) -> None:
+    def __init__(self, app, allowed_hosts: Iterable[str], cors_origins: Iterable[str] = ()) -> None:
         self.app = app
         self.allowed_hosts = tuple(allowed_hosts)
         self.cors_origins = frozenset(cors_origins)

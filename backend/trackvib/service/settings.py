@@ -41,8 +41,11 @@ class Settings(BaseSettings):
         description="Celery broker (TRACKVIB_QUEUE=celery), e.g. `redis://host:6379/0`.",
     )
     worker_concurrency: int = Field(
-        1, ge=1, le=64, description="Worker processes of one `trackvib worker` (celery mode; "
-        "`--concurrency` overrides it)."
+        1,
+        ge=1,
+        le=64,
+        description="Worker processes of one `trackvib worker` (celery mode; "
+        "`--concurrency` overrides it).",
     )
     job_wall_time_s: float = Field(
         900.0, gt=0, description="Wall-time limit per job attempt; the job fails beyond it."
@@ -54,16 +57,20 @@ class Settings(BaseSettings):
         600.0, gt=0, description="Scenarios whose estimated solve time exceeds this are refused."
     )
     max_job_memory_mb: float = Field(
-        2048.0, gt=0, description="Scenarios whose estimated peak memory (MB) exceeds this are "
-        "refused."
+        2048.0,
+        gt=0,
+        description="Scenarios whose estimated peak memory (MB) exceeds this are refused.",
     )
     max_result_mb: float = Field(
-        100.0, gt=0, description="Scenarios whose estimated stored result (MB) exceeds this are "
-        "refused."
+        100.0,
+        gt=0,
+        description="Scenarios whose estimated stored result (MB) exceeds this are refused.",
     )
     max_history_response_mb: float = Field(
-        4.0, gt=0, description="Largest histories response (MB of JSON): more points are "
-        "decimated further to fit."
+        4.0,
+        gt=0,
+        description="Largest histories response (MB of JSON): more points are "
+        "decimated further to fit.",
     )
     max_body_bytes: int = Field(
         2_000_000, ge=1024, description="Largest accepted request body (413 above)."
@@ -72,15 +79,19 @@ class Settings(BaseSettings):
         1.0, ge=0, description="After a cancel, a worker that has not stopped is killed."
     )
     lease_seconds: float = Field(
-        30.0, ge=1, description="A running job's worker lease (s): the worker renews it every "
-        "third of this; a job whose lease ran out is requeued (its worker is presumed dead)."
+        30.0,
+        ge=1,
+        description="A running job's worker lease (s): the worker renews it every "
+        "third of this; a job whose lease ran out is requeued (its worker is presumed dead).",
     )
     max_queued_jobs: int = Field(
         100, ge=1, description="Most jobs waiting in the queue; a submit beyond it gets 503."
     )
     min_free_disk_mb: float = Field(
-        20.0, ge=0, description="Below this much free space (MB) on the database's file system "
-        "writes are refused (503) and /health is degraded (20 MB: assumed)."
+        20.0,
+        ge=0,
+        description="Below this much free space (MB) on the database's file system "
+        "writes are refused (503) and /health is degraded (20 MB: assumed).",
     )
     poll_interval_s: float = Field(
         0.2, gt=0, description="How often idle workers look for queued jobs."

@@ -180,9 +180,7 @@ def study_window_scenario(
     recording, a random-irregularity spec, or None. Raises ScenarioInvalidError."""
     from trackvib import study
 
-    irregularity = (
-        study.RecordedProfile(*profile) if isinstance(profile, tuple) else profile
-    )
+    irregularity = study.RecordedProfile(*profile) if isinstance(profile, tuple) else profile
     try:
         return study.window_scenario(
             window,
@@ -208,6 +206,8 @@ def stitch_study_run(
 
     pieces = [(w, results[w.index]) for w in windows if w.index in results]
     return study.stitch_sections(line_sections, pieces), study.stitch_envelope(pieces)
+
+
 def _pydantic_errors(err: Any) -> list[dict[str, Any]]:
     return [
         {"loc": list(e.get("loc", ())), "msg": str(e.get("msg", "")), "type": e.get("type", "")}

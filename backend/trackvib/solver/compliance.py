@@ -5,11 +5,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import numba
 import numpy as np
 
 from .kernel import Compliance
 from .model import Model
-from .skyline import SkylineFactor, skyline_solve
+from .skyline import SkylineFactor
 from .statics import void_arrays
 
 COLUMN_CUTOFF = 1e-14  # relative size below which an inverse-matrix entry is dropped
@@ -20,33 +21,86 @@ def inverse_columns(
     dofs: np.ndarray,
     n: int,
     progress: Callable[[float], None] | None = None,
+    offset: int = 0,
 ):
     """Windowed columns of the inverse effective matrix for the given DOFs.
 
-    One contiguous solve per column (the same arithmetic as ``factor.solve`` on a unit
-    vector, without a strided (n, block) work array); ``progress(fraction of the columns
-    done)`` is called every 64 columns. Returns (column of each DOF or -1, first row of each
-    column, start of each column in the values, values)."""
+    ``factor`` is that of the block of DOFs ``offset:offset + factor.n`` (the whole matrix by
+    default) of an ``n``-DOF track; ``dofs`` are track DOFs inside it. One compiled solve per
+    column, ``progress(fraction of the columns done)`` every 256 columns. Returns (column of
+    each DOF or -1, first row of each column, start of each column in the values, values),
+    rows in the track's numbering."""
+    dofs = np.asarray(dofs, dtype=np.int64)
     col_of_dof = -np.ones(n, dtype=np.int64)
-    firsts = np.zeros(dofs.size, dtype=np.int64)
-    lengths = np.zeros(dofs.size, dtype=np.int64)
-    chunks = []
-    for j, d in enumerate(dofs):
-        if progress is not None and j and j % 64 == 0:
-            progress(j / dofs.size)
-        c = np.zeros(n)
-        c[d] = 1.0
-        skyline_solve(factor.first, factor.ptr, factor.values, c)
-        a = np.abs(c)
-        keep = np.flatnonzero(a > COLUMN_CUTOFF * a.max())
-        lo, hi = keep[0], keep[-1] + 1
-        col_of_dof[d] = j
+    col_of_dof[dofs] = np.arange(dofs.size)
+    firsts, lengths, chunks = [], [], []
+    for j0 in range(0, dofs.size, 256):
+        if progress is not None and j0:
+            progress(j0 / dofs.size)
+        f, ln, v = _columns(
+            factor.first, factor.ptr, factor.values, dofs[j0 : j0 + 256] - offset, COLUMN_CUTOFF
+        )
+        firsts.append(f + offset)
+        lengths.append(ln)
+        chunks.append(v)
+    if not dofs.size:
+        return col_of_dof, np.zeros(0, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(0)
+    lengths = np.concatenate(lengths)
+    ptr = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+    return col_of_dof, np.concatenate(firsts), ptr, np.concatenate(chunks)
+
+
+@numba.njit(cache=True)
+def _columns(first, ptr, a, dofs, cutoff):
+    """Columns ``dofs`` of (L L^T)^-1 from the skyline factor L, each cut where its entries
+    fall below ``cutoff`` times its largest: (first rows, lengths, values one after another).
+
+    The forward substitution starts at the column's DOF (the unit vector is zero before it),
+    otherwise the arithmetic of ``skyline_solve``."""
+    n = first.size
+    m = dofs.size
+    firsts = np.zeros(m, dtype=np.int64)
+    lengths = np.zeros(m, dtype=np.int64)
+    values = np.empty(max(16, 64 * m))
+    used = 0
+    x = np.zeros(n)
+    for j in range(m):
+        d = dofs[j]
+        x[:] = 0.0
+        x[d] = 1.0
+        for i in range(d, n):
+            fi = first[i]
+            pi = ptr[i] - fi
+            s = x[i]
+            for k in range(max(fi, d), i):
+                s -= a[pi + k] * x[k]
+            x[i] = s / a[pi + i]
+        for i in range(n - 1, -1, -1):
+            fi = first[i]
+            pi = ptr[i] - fi
+            xi = x[i] / a[pi + i]
+            x[i] = xi
+            for k in range(fi, i):
+                x[k] -= a[pi + k] * xi
+        big = 0.0
+        for i in range(n):
+            if abs(x[i]) > big:
+                big = abs(x[i])
+        lo = 0
+        while abs(x[lo]) <= cutoff * big:
+            lo += 1
+        hi = n
+        while abs(x[hi - 1]) <= cutoff * big:
+            hi -= 1
+        if used + hi - lo > values.size:
+            grown = np.empty(2 * (used + hi - lo))
+            grown[:used] = values[:used]
+            values = grown
+        values[used : used + hi - lo] = x[lo:hi]
         firsts[j] = lo
         lengths[j] = hi - lo
-        chunks.append(c[lo:hi].copy())  # a view would keep the whole column alive
-    ptr = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
-    values = np.concatenate(chunks) if chunks else np.zeros(0)
-    return col_of_dof, firsts, ptr, values
+        used += hi - lo
+    return firsts, lengths, values[:used].copy()
 
 
 def nonlinear_dofs(model: Model) -> np.ndarray:

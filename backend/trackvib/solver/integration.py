@@ -9,10 +9,20 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.sparse as sp
 
-from .compliance import track_compliance
+from .active import (
+    MAX_ACTIVE_SHARE,
+    Segment,
+    active_margins_m,
+    active_share,
+    hold_force,
+    plan_segments,
+)
+from .compliance import inverse_columns, track_compliance
 from .errors import SolverError
 from .kernel import (
+    ActiveRange,
     Compliance,
     Contacts,
     Envelopes,
@@ -25,6 +35,7 @@ from .kernel import (
     VehicleMatrices,
     Voids,
     integrate_steps,
+    record_held,
 )
 from .model import Model, build_model, sections_of
 from .resolve import Resolved
@@ -66,6 +77,9 @@ class RawRun:
     newton_iterations_mean: float
     solve_wall_s: float
     setup_wall_s: float
+    # the moving window: segments, step-weighted share of the DOFs integrated, margin (m);
+    # None when the whole track was integrated
+    moving_window: dict | None = None
 
 
 def newmark_constants(dt: float, gamma: float, beta: float) -> NewmarkConstants:
@@ -92,10 +106,14 @@ def setup_share(n_dofs: int, n_steps: int, n_wheels: int) -> float:
     return float(min(0.6, max(0.02, setup / (setup + steps))))
 
 
-def track_matrices(
-    track: TrackModel, nm: NewmarkConstants, u_ref: np.ndarray
-) -> tuple[TrackMatrices, SkylineFactor]:
-    """M and C on the CSR pattern of M + C + K, and the skyline factor of K + a0 M + a1 C."""
+def effective_matrix(track: TrackModel, nm: NewmarkConstants) -> sp.csr_matrix:
+    """The Newmark effective matrix K + a0 M + a1 C of the track."""
+    return (track.stiffness + nm.a0 * track.mass + nm.a1 * track.damping).tocsr()
+
+
+def track_matrices(track: TrackModel, u_ref: np.ndarray, factor: SkylineFactor) -> TrackMatrices:
+    """M and C on the CSR pattern of M + C + K, gravity, and the given skyline factor of the
+    effective matrix (or of its active block)."""
     M, C, K = track.mass, track.damping, track.stiffness
     pattern = (abs(M) + abs(C) + abs(K)).tocsr()
     pattern.sort_indices()
@@ -104,8 +122,7 @@ def track_matrices(
     def on_pattern(A):
         return np.asarray(A.tocsr()[pattern_rows, pattern.indices]).ravel()
 
-    factor = factorize((K + nm.a0 * M + nm.a1 * C).tocsr())
-    matrices = TrackMatrices(
+    return TrackMatrices(
         pattern.indptr.astype(np.int64),
         pattern.indices.astype(np.int64),
         on_pattern(M),
@@ -116,7 +133,6 @@ def track_matrices(
         factor.values,
         u_ref,
     )
-    return matrices, factor
 
 
 def vehicle_matrices(veh: VehicleModel, nm: NewmarkConstants) -> VehicleMatrices:
@@ -174,7 +190,8 @@ def sleeper_support(model: Model) -> SleeperSupport:
 
 @dataclass(frozen=True)
 class KernelInputs:
-    """The kernel's constant inputs for one run (everything but the state and the outputs)."""
+    """The kernel's constant inputs for one run or one segment of it (everything but the
+    state and the outputs)."""
 
     nm: NewmarkConstants
     newton: NewtonSettings
@@ -184,30 +201,152 @@ class KernelInputs:
     contacts: Contacts
     voids: Voids
     support: SleeperSupport
+    active: ActiveRange
+    # the run's voids these inputs hold, in order (all of them for the whole track)
+    void_index: np.ndarray
 
 
 def kernel_inputs(model: Model, progress: Callable[[float], None] | None = None) -> KernelInputs:
-    """Effective matrices, factor and compliance columns, grouped for the kernel.
+    """Effective matrices, factor and compliance columns of the whole track, grouped for the
+    kernel.
 
     ``progress(fraction of this set-up stage)`` is called after the factorisation and during
     the compliance columns."""
     progress = progress or (lambda f: None)
-    res = model.res
-    s = res.scenario
-    nm = newmark_constants(res.time_step_s, s.solver.newmark_gamma, s.solver.newmark_beta)
-    matrices, factor = track_matrices(model.track, nm, model.self_weight_u)
+    nm = run_constants(model)
+    factor = factorize(effective_matrix(model.track, nm))
     progress(0.2)
     comp = track_compliance(model, factor, lambda f: progress(0.2 + 0.8 * f))
+    return _inputs(model, nm, factor, comp)
+
+
+def run_constants(model: Model) -> NewmarkConstants:
+    s = model.res.scenario
+    return newmark_constants(model.res.time_step_s, s.solver.newmark_gamma, s.solver.newmark_beta)
+
+
+def _inputs(
+    model: Model, nm: NewmarkConstants, factor: SkylineFactor, comp: Compliance
+) -> KernelInputs:
+    s = model.res.scenario
+    track = model.track
     return KernelInputs(
         nm,
         NewtonSettings(s.solver.newton_tolerance_m, s.solver.max_newton_iterations),
-        matrices,
+        track_matrices(track, model.self_weight_u, factor),
         comp,
-        vehicle_matrices(res.vehicle, nm),
+        vehicle_matrices(model.res.vehicle, nm),
         contacts(model),
         voids(model),
         sleeper_support(model),
+        ActiveRange(0, track.n_dofs, 0, track.sleeper_x_m.size),
+        np.arange(len(model.excitation.voids)),
     )
+
+
+def moving_segments(model: Model) -> tuple[Segment, ...] | None:
+    """The moving window's segments (``active.py``), or None where the whole track is to be
+    integrated: asked so, an unloaded start (the whole track moves from t = 0), or a model
+    short enough that the window would integrate more than ``MAX_ACTIVE_SHARE`` of it."""
+    res, track = model.res, model.track
+    s = res.scenario
+    if s.solver.moving_window == "off" or s.initial_state != "static_equilibrium":
+        return None
+    factor = model.excitation.stiffness_factor
+    margin = active_margins_m(
+        [r.props for r in res.regions],
+        float(np.min(factor)) if factor is not None and np.size(factor) else 1.0,
+    )
+    segments = plan_segments(
+        model.leading_position_m,
+        res.vehicle.wheel_offset_m,
+        track.node_x_m,
+        track.rail_w_dof,
+        track.sleeper_node,
+        track.n_dofs,
+        margin,
+    )
+    if active_share(segments, track.n_dofs) > MAX_ACTIVE_SHARE:
+        return None
+    return segments
+
+
+def segment_inputs(
+    model: Model, whole: KernelInputs, effective: sp.csr_matrix, seg: Segment, uT: np.ndarray
+) -> KernelInputs:
+    """The kernel inputs of one segment: the active block's factor and compliance columns, the
+    held DOFs' load on it, and the rail nodes and voids inside it."""
+    a = seg.active
+    lo, hi = a.dof_lo, a.dof_hi
+    block = factorize(effective[lo:hi, lo:hi])
+    track = model.track
+    force = hold_force(track.gravity_N, track.stiffness, uT, a)
+    veh = model.res.vehicle
+    wheels = np.flatnonzero(veh.wheel_dof >= 0)
+    contact = model.contact_dofs[seg.step_begin : seg.step_end + 1][:, wheels].ravel()
+    in_block = (whole.voids.void_s >= lo) & (whole.voids.void_s < hi)
+    void_index = np.flatnonzero(in_block)
+    vs = whole.voids.void_s[void_index]
+    vb = whole.voids.void_b[void_index]
+    dofs = np.unique(np.concatenate([contact, vs, vb[vb >= 0]])).astype(np.int64)
+    comp = Compliance(*inverse_columns(block, dofs, track.n_dofs, offset=lo))
+    sl_void = -np.ones_like(whole.support.sl_void)
+    for j, v in enumerate(void_index):
+        sl_void[model.excitation.voids[v].sleeper] = j
+    return KernelInputs(
+        whole.nm,
+        whole.newton,
+        whole.track._replace(
+            force_T=force, sky_first=block.first, sky_ptr=block.ptr, sky_val=block.values
+        ),
+        comp,
+        whole.vehicle,
+        whole.contacts,
+        Voids(*(np.ascontiguousarray(v[void_index]) for v in whole.voids)),
+        whole.support._replace(sl_void=sl_void),
+        a,
+        void_index,
+    )
+
+
+def scanning(env: Envelopes, dofs: np.ndarray) -> Envelopes:
+    """The envelopes with only the rail nodes whose DOFs ``dofs`` marks (a boolean mask over
+    the track's DOFs) scanned for the rail maxima (the same running extremes)."""
+    n_slots = env.rail_ptr.size - 1
+    slot = np.repeat(np.arange(n_slots), np.diff(env.rail_ptr))
+    keep = dofs[env.rail_dofs]
+    counts = np.bincount(slot[keep], minlength=n_slots)
+    return env._replace(
+        rail_dofs=np.ascontiguousarray(env.rail_dofs[keep]),
+        rail_ptr=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+    )
+
+
+def in_range(n: int, lo: int, hi: int) -> np.ndarray:
+    """A boolean mask of ``n`` entries, true on ``lo:hi``."""
+    mask = np.zeros(n, dtype=bool)
+    mask[lo:hi] = True
+    return mask
+
+
+def record_never_active(
+    state: State, whole: KernelInputs, env: Envelopes, segments: tuple[Segment, ...]
+) -> None:
+    """Fold the held state of the track no segment integrated (beyond the vehicle's reach)
+    into the envelopes, so that they cover every sleeper and rail node as on the whole track."""
+    n_dofs = state.uT.size
+    n_sl = whole.support.sl_w.size
+    ever = np.zeros(n_dofs, dtype=bool)
+    ever_sl = np.zeros(n_sl, dtype=bool)
+    for seg in segments:
+        ever[seg.active.dof_lo : seg.active.dof_hi] = True
+        ever_sl[seg.active.sleeper_lo : seg.active.sleeper_hi] = True
+    held = scanning(env, ~ever)
+    never = np.flatnonzero(~ever_sl)
+    for k in never:
+        record_held(state, whole.track, whole.support, held, int(k), int(k) + 1)
+    if never.size == 0:
+        record_held(state, whole.track, whole.support, held, 0, 0)
 
 
 def monitored_x(res: Resolved) -> np.ndarray:
@@ -282,15 +421,22 @@ def run(
 ) -> RawRun:
     """Integrate the scenario; raise SolverError if Newton-Raphson fails.
 
-    ``progress(fraction)`` is called between set-up stages and during the compliance columns
-    (the first ``setup_share`` of the progress), then after every chunk (about 1 % of the
-    steps, or ``chunk_steps``); ``on_chunk(model, step, state)`` sees the state there (tests).
+    The whole track is integrated, or only the stretch near the vehicle (``active.py``,
+    ``moving_segments``). ``progress(fraction)`` is called between set-up stages and during the
+    compliance columns (the first ``setup_share`` of the progress), then after every chunk
+    (about 1 % of the steps, or ``chunk_steps``); ``on_chunk(model, step, state)`` sees the
+    state there (tests).
     """
     t_setup = time.perf_counter()
-    s = res.scenario
     model = build_model(res, excitation)
     track, veh = model.track, res.vehicle
-    share = setup_share(track.n_dofs, res.n_steps, veh.n_wheels)
+    segments = moving_segments(model)
+    n_active = (
+        track.n_dofs
+        if segments is None
+        else max(s.active.dof_hi - s.active.dof_lo for s in segments)
+    )
+    share = setup_share(n_active, res.n_steps, veh.n_wheels)
 
     def setup_progress(f: float) -> None:
         if progress is not None:
@@ -299,9 +445,16 @@ def run(
     setup_progress(0.0)
     state = initial_state(model)
     setup_progress(0.1)
-    ki = kernel_inputs(model, lambda f: setup_progress(0.1 + 0.9 * f))
+    if segments is None:
+        whole = kernel_inputs(model, lambda f: setup_progress(0.1 + 0.9 * f))
+        effective = None
+        segments = (Segment(0, res.n_steps, whole.active),)
+    else:
+        nm = run_constants(model)
+        effective = effective_matrix(track, nm)
+        whole = _inputs(model, nm, EMPTY_FACTOR, EMPTY_COMPLIANCE)
     setup_progress(1.0)
-    n_steps, dt = res.n_steps, res.time_step_s
+    n_steps = res.n_steps
     out_every = res.output_every
     out = outputs(model)
     env = envelopes(model)
@@ -316,46 +469,113 @@ def run(
         chunk = chunk_steps
     it_max = 0
     it_sum = 0
-    n = 0
-    while n < n_steps:
-        n1 = min(n_steps, n + chunk)
-        status, its, its_total = integrate_steps(
-            n,
-            n1,
-            ki.nm,
-            ki.newton,
-            ki.track,
-            ki.compliance,
-            ki.vehicle,
-            ki.contacts,
-            ki.voids,
-            ki.support,
-            state,
-            out,
-            env,
-        )
-        it_max = max(it_max, its)
-        it_sum += its_total
-        if status >= 0:
-            raise SolverError(
-                f"Newton-Raphson did not converge in {s.solver.max_newton_iterations} iterations "
-                "on the wheel-rail contact / sleeper gap equations",
-                time_s=float(status * dt),
-                position_m=float(model.leading_position_m[status]),
+    for seg in segments:
+        if effective is None:
+            ki, seg_env, seg_state = whole, env, state
+        else:
+            t_seg = time.perf_counter()
+            hold_outside(state, seg.active)
+            ki = segment_inputs(model, whole, effective, seg, state.uT)
+            seg_env = scanning(env, in_range(track.n_dofs, seg.active.dof_lo, seg.active.dof_hi))
+            seg_state = voids_of(state, ki.void_index, whole.void_index.size)
+            setup_s += time.perf_counter() - t_seg
+            t0 += time.perf_counter() - t_seg
+        n = seg.step_begin
+        while n < seg.step_end:
+            n1 = min(seg.step_end, n + chunk - n % chunk)
+            status, its, its_total = integrate_steps(
+                n,
+                n1,
+                ki.nm,
+                ki.newton,
+                ki.track,
+                ki.compliance,
+                ki.vehicle,
+                ki.contacts,
+                ki.voids,
+                ki.support,
+                seg_state,
+                out,
+                seg_env,
+                ki.active,
             )
-        if not np.all(np.isfinite(state.uT)):
-            raise SolverError(
-                "the solution became non-finite",
-                time_s=float(n1 * dt),
-                position_m=float(model.leading_position_m[n1]),
-            )
-        n = n1
-        if on_chunk is not None:
-            on_chunk(model, n, state)
-        if progress is not None:
-            progress(share + (1.0 - share) * n / n_steps)
+            it_max = max(it_max, its)
+            it_sum += its_total
+            _check_step(model, status, n1, state)
+            n = n1
+            if n % chunk == 0 or n == n_steps:
+                if on_chunk is not None:
+                    on_chunk(model, n, state)
+                if progress is not None:
+                    progress(share + (1.0 - share) * n / n_steps)
+        if seg_state is not state:
+            put_voids(state, seg_state, ki.void_index, whole.void_index.size)
     solve_s = time.perf_counter() - t0
-    return _raw_run(model, out, env, it_max, it_sum, solve_s, setup_s)
+    moving = None
+    if effective is not None:
+        record_never_active(state, whole, env, segments)
+        moving = {
+            "segments": len(segments),
+            "active_share": active_share(segments, track.n_dofs),
+            "largest_active_dofs": n_active,
+        }
+    return _raw_run(model, out, env, it_max, it_sum, solve_s, setup_s, moving)
+
+
+EMPTY_FACTOR = SkylineFactor(np.zeros(0, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(0))
+EMPTY_COMPLIANCE = Compliance(
+    np.zeros(0, dtype=np.int64),
+    np.zeros(0, dtype=np.int64),
+    np.zeros(1, dtype=np.int64),
+    np.zeros(0),
+)
+
+
+def _check_step(model: Model, status: int, n1: int, state: State) -> None:
+    """Raise SolverError for a failed Newton iteration (``status``: its step) or a non-finite
+    state after step ``n1``."""
+    s, dt = model.res.scenario, model.res.time_step_s
+    if status >= 0:
+        raise SolverError(
+            f"Newton-Raphson did not converge in {s.solver.max_newton_iterations} iterations "
+            "on the wheel-rail contact / sleeper gap equations",
+            time_s=float(status * dt),
+            position_m=float(model.leading_position_m[status]),
+        )
+    if not np.all(np.isfinite(state.uT)):
+        raise SolverError(
+            "the solution became non-finite",
+            time_s=float(n1 * dt),
+            position_m=float(model.leading_position_m[n1]),
+        )
+
+
+def hold_outside(state: State, active: ActiveRange) -> None:
+    """Hold every track DOF outside ``active``: zero velocity and acceleration, the
+    displacement kept (the one place the moving window changes the state)."""
+    for field in (state.vT, state.aT):
+        field[: active.dof_lo] = 0.0
+        field[active.dof_hi :] = 0.0
+
+
+def voids_of(state: State, void_index: np.ndarray, n_voids: int) -> State:
+    """The state with only the voids ``void_index`` in its void forces and compressions (the
+    track and vehicle arrays shared)."""
+    if void_index.size == n_voids:
+        return state
+    n_h = state.delta.size - n_voids
+    return state._replace(
+        fvoid=state.fvoid[void_index],
+        delta=np.concatenate([state.delta[:n_h], state.delta[n_h + void_index]]),
+    )
+
+
+def put_voids(state: State, part: State, void_index: np.ndarray, n_voids: int) -> None:
+    """Write a segment's void forces and compressions (``voids_of``) back into ``state``."""
+    n_h = state.delta.size - n_voids
+    state.fvoid[void_index] = part.fvoid
+    state.delta[:n_h] = part.delta[:n_h]
+    state.delta[n_h + void_index] = part.delta[n_h:]
 
 
 def _raw_run(
@@ -366,6 +586,7 @@ def _raw_run(
     it_sum: int,
     solve_s: float,
     setup_s: float,
+    moving: dict | None = None,
 ) -> RawRun:
     """The results of a finished integration."""
     res, track = model.res, model.track
@@ -414,4 +635,5 @@ def _raw_run(
         newton_iterations_mean=it_sum / max(res.n_steps, 1),
         solve_wall_s=solve_s,
         setup_wall_s=setup_s,
+        moving_window=moving,
     )

@@ -166,6 +166,18 @@ class SleeperSupport(NamedTuple):
     sl_void: np.ndarray
 
 
+class ActiveRange(NamedTuple):
+    """The stretch of track the steps integrate: DOFs ``dof_lo:dof_hi`` and sleepers
+    ``sleeper_lo:sleeper_hi`` (``active.py``). Every other DOF holds its displacement with zero
+    velocity and acceleration; its coupling to the active DOFs is in ``TrackMatrices.force_T``
+    and the factor is that of the active block. The whole track: ``(0, n_dofs, 0, sleepers)``."""
+
+    dof_lo: int
+    dof_hi: int
+    sleeper_lo: int
+    sleeper_hi: int
+
+
 class State(NamedTuple):
     """Displacements, velocities, accelerations and forces at one time (updated in place):
     track u, v, a; vehicle u, v, a; wheel-rail forces P (N); sleeper-ballast forces at voided
@@ -213,6 +225,78 @@ class Envelopes(NamedTuple):
     sec_P_at: np.ndarray
 
 
+@numba.njit(cache=True)
+def _sleeper_envelopes(uT, vT, u_ref, fvoid, support, env, k_lo, k_hi):
+    """Fold the state into the per-sleeper envelopes of sleepers k_lo:k_hi: 0 rail max,
+    1 rail min, 2 sleeper, 3 ballast (displacements from self-weight, m), 4 pad force,
+    5 sleeper-ballast force, 6 subgrade force (N)."""
+    sl_w, sl_s, sl_b, pad_k, pad_c, bal_k, bal_c, sub_k, sub_c, sl_void = support
+    for k in range(k_lo, k_hi):
+        w_, s_, b_ = sl_w[k], sl_s[k], sl_b[k]
+        uw = uT[w_] - u_ref[w_]
+        us = uT[s_] - u_ref[s_]
+        ub = uT[b_] - u_ref[b_] if b_ >= 0 else 0.0
+        if uw > env[0, k]:
+            env[0, k] = uw
+        if uw < env[1, k]:
+            env[1, k] = uw
+        if us > env[2, k]:
+            env[2, k] = us
+        if ub > env[3, k]:
+            env[3, k] = ub
+        fp = pad_k[k] * (uT[w_] - uT[s_]) + pad_c[k] * (vT[w_] - vT[s_])
+        if fp > env[4, k]:
+            env[4, k] = fp
+        bu = uT[b_] if b_ >= 0 else 0.0
+        bv = vT[b_] if b_ >= 0 else 0.0
+        if sl_void[k] >= 0:
+            fb = fvoid[sl_void[k]]
+        else:
+            fb = bal_k[k] * (uT[s_] - bu) + bal_c[k] * (vT[s_] - bv)
+        if fb > env[5, k]:
+            env[5, k] = fb
+        fs = sub_k[k] * bu + sub_c[k] * bv if b_ >= 0 else fb
+        if fs > env[6, k]:
+            env[6, k] = fs
+
+
+@numba.njit(cache=True)
+def _rail_maxima(uT, u_ref, rail_dofs, rail_ptr, rail_max):
+    """Fold the rail nodes ``rail_dofs`` (by section slot, ``rail_ptr``) into ``rail_max``."""
+    for sec in range(rail_max.size):
+        best = rail_max[sec]
+        for i in range(rail_ptr[sec], rail_ptr[sec + 1]):
+            d = rail_dofs[i]
+            uw = uT[d] - u_ref[d]
+            if uw > best:
+                best = uw
+        rail_max[sec] = best
+
+
+def record_held(
+    state: State,
+    track: TrackMatrices,
+    support: SleeperSupport,
+    envelopes: Envelopes,
+    sleeper_lo: int,
+    sleeper_hi: int,
+) -> None:
+    """Fold the present state of sleepers ``sleeper_lo:sleeper_hi`` and of the rail nodes in
+    ``envelopes.rail_dofs`` into the envelopes: for track the moving window held all along
+    (never integrated, so never recorded by the steps)."""
+    _sleeper_envelopes(
+        state.uT,
+        state.vT,
+        track.u_ref,
+        state.fvoid,
+        tuple(support),
+        envelopes.env,
+        sleeper_lo,
+        sleeper_hi,
+    )
+    _rail_maxima(state.uT, track.u_ref, envelopes.rail_dofs, envelopes.rail_ptr, envelopes.rail_max)
+
+
 def integrate_steps(
     step_begin: int,
     step_end: int,
@@ -227,6 +311,7 @@ def integrate_steps(
     state: State,
     outputs: Outputs,
     envelopes: Envelopes,
+    active: ActiveRange,
 ) -> tuple[int, int, int]:
     """Advance ``state`` from step_begin to step_end (see ``_integrate_steps``).
 
@@ -246,6 +331,7 @@ def integrate_steps(
         tuple(state),
         tuple(outputs),
         tuple(envelopes),
+        tuple(active),
     )
 
 
@@ -264,6 +350,7 @@ def _integrate_steps(
     state,
     outputs,
     envelopes,
+    active,
 ):
     """Advance the state from step_begin to step_end; the groups are the fields of the named
     tuples above, in their order (arrays updated in place: state, outputs, envelopes).
@@ -275,6 +362,9 @@ def _integrate_steps(
     above the sleepers are in ``env[0]`` already) and at every wheel's contact point (the beam
     shape functions ``c_N`` used for the contact).
 
+    Only the active range (``ActiveRange``) is integrated: the linear solve, the Newmark update
+    and the per-sleeper envelopes run over it; the inactive DOFs enter as zero predictors.
+
     status is -1 on success, else the index of the step whose Newton iteration failed.
     """
     dt, a0, a1, a2, a3, a4, a5, gamma = nm
@@ -284,12 +374,12 @@ def _integrate_steps(
     MV, CV, KVinv, FV, wheel_dof, hertz_C, prescribed_P = veh
     c_dofs, c_N, c_offset, c_section, c_sleeper = contacts
     void_s, void_b, void_gap, void_k, void_c = voids
-    sl_w, sl_s, sl_b, pad_k, pad_c, bal_k, bal_c, sub_k, sub_c, sl_void = support
     uT, vT, aT, uV, vV, aV, P, fvoid, delta = state
     out_every, out_P, out_V, mon_dofs, mon_N, mon_s, mon_b, out_mon = outputs
     env, sec_Pmax, sec_Pmin, extremes, rail_dofs, rail_ptr, rail_max, force_env, sec_P_at = (
         envelopes
     )
+    lo, hi, k_lo, k_hi = active
 
     nT = uT.size
     nV = uV.size
@@ -298,8 +388,8 @@ def _integrate_steps(
     hw = np.flatnonzero(wheel_dof >= 0)
     nH = hw.size
     nl = nH + nVoid
-    ut = np.empty(nT)
-    vt = np.empty(nT)
+    ut = np.zeros(nT)  # predictors: zero outside the active range (see ActiveRange)
+    vt = np.zeros(nT)
     rhs = np.empty(nT)
     uV0 = np.empty(nV)
     rhsV = np.empty(nV)
@@ -320,15 +410,14 @@ def _integrate_steps(
     aprev = np.empty(nVoid)
     it_max = 0
     it_total = 0
-    n_sl = sl_w.size
 
     for n in range(step_begin, step_end):
         m = n + 1  # index of the new time level
         # ---- linear track with contact forces left out
-        for i in range(nT):
+        for i in range(lo, hi):
             ut[i] = a0 * uT[i] + a2 * vT[i] + a3 * aT[i]
             vt[i] = a1 * uT[i] + a4 * vT[i] + a5 * aT[i]
-        for i in range(nT):
+        for i in range(lo, hi):
             s = force_T[i]
             for k in range(csr_ptr[i], csr_ptr[i + 1]):
                 j = csr_idx[k]
@@ -338,7 +427,7 @@ def _integrate_steps(
             if wheel_dof[w] < 0:
                 for q in range(4):
                     rhs[c_dofs[m, w, q]] += c_N[m, w, q] * prescribed_P[w]
-        skyline_solve(sky_first, sky_ptr, sky_val, rhs)
+        skyline_solve(sky_first, sky_ptr, sky_val, rhs[lo:hi])
         # ---- vehicle with contact forces left out
         for j in range(nV):  # predictors once per step, not once per row
             pu[j] = a0 * uV[j] + a2 * vV[j] + a3 * aV[j]
@@ -480,7 +569,7 @@ def _integrate_steps(
             for i in range(nV):
                 uV0[i] -= f * KVinv[i, wd]
         # ---- Newmark update (rhs now holds the new track displacements)
-        for i in range(nT):
+        for i in range(lo, hi):
             a_new = a0 * (rhs[i] - uT[i]) - a2 * vT[i] - a3 * aT[i]
             vT[i] = vT[i] + dt * ((1.0 - gamma) * aT[i] + gamma * a_new)
             aT[i] = a_new
@@ -490,44 +579,9 @@ def _integrate_steps(
             vV[i] = vV[i] + dt * ((1.0 - gamma) * aV[i] + gamma * a_new)
             aV[i] = a_new
             uV[i] = uV0[i]
-        # ---- envelopes per sleeper: 0 rail max, 1 rail min, 2 sleeper, 3 ballast, 4 pad force,
-        # 5 sleeper-ballast force, 6 subgrade force
-        for k in range(n_sl):
-            w_, s_, b_ = sl_w[k], sl_s[k], sl_b[k]
-            uw = uT[w_] - u_ref[w_]
-            us = uT[s_] - u_ref[s_]
-            ub = uT[b_] - u_ref[b_] if b_ >= 0 else 0.0
-            if uw > env[0, k]:
-                env[0, k] = uw
-            if uw < env[1, k]:
-                env[1, k] = uw
-            if us > env[2, k]:
-                env[2, k] = us
-            if ub > env[3, k]:
-                env[3, k] = ub
-            fp = pad_k[k] * (uT[w_] - uT[s_]) + pad_c[k] * (vT[w_] - vT[s_])
-            if fp > env[4, k]:
-                env[4, k] = fp
-            bu = uT[b_] if b_ >= 0 else 0.0
-            bv = vT[b_] if b_ >= 0 else 0.0
-            if sl_void[k] >= 0:
-                fb = fvoid[sl_void[k]]
-            else:
-                fb = bal_k[k] * (uT[s_] - bu) + bal_c[k] * (vT[s_] - bv)
-            if fb > env[5, k]:
-                env[5, k] = fb
-            fs = sub_k[k] * bu + sub_c[k] * bv if b_ >= 0 else fb
-            if fs > env[6, k]:
-                env[6, k] = fs
-        # ---- true peak rail deflection: rail nodes between sleepers and every contact point
-        for sec in range(rail_max.size):
-            best = rail_max[sec]
-            for i in range(rail_ptr[sec], rail_ptr[sec + 1]):
-                d = rail_dofs[i]
-                uw = uT[d] - u_ref[d]
-                if uw > best:
-                    best = uw
-            rail_max[sec] = best
+        _sleeper_envelopes(uT, vT, u_ref, fvoid, support, env, k_lo, k_hi)
+        # true peak rail deflection: rail nodes between sleepers and every contact point
+        _rail_maxima(uT, u_ref, rail_dofs, rail_ptr, rail_max)
         for w in range(nW):
             uw = 0.0
             for q in range(4):

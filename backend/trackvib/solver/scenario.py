@@ -338,6 +338,12 @@ class SolverSettings(Strict):
     newmark_beta: Annotated[float, Field(ge=0.25, le=0.5)] = 0.25
     newton_tolerance_m: Annotated[float, Field(gt=0, le=1e-6)] = 1e-11
     max_newton_iterations: Annotated[int, Field(ge=2, le=200)] = 60
+    moving_window: Literal["auto", "off"] = Field(
+        "auto",
+        description="auto: on a long model integrate only the track near the vehicle (a "
+        "window that moves with the train; the rest holds still until the train is near or "
+        "after it has passed); off: always the whole track",
+    )
 
 
 class Scenario(Strict):

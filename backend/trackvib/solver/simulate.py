@@ -278,6 +278,7 @@ def simulate(
         "time_step_s": res.time_step_s,
         "duration_s": _sig(res.duration_s),
         "output_interval_s": res.time_step_s * res.output_every,
+        "moving_window": raw.moving_window,
         "warnings": [*res.warnings, *coverage_warnings],
     }
     return SimulationResult(summary, sections, envelopes, _histories(res, raw), inputs, run_info)

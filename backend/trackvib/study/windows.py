@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from trackvib.solver.active import decay_length_m
 from trackvib.solver.errors import ErrorList
 from trackvib.solver.resolve import (
     END_MARGIN_M,
@@ -95,18 +96,6 @@ class WindowPlan:
     windows: tuple[Window, ...]
     margins: Margins
     window_m: float  # the largest own stretch asked for, m
-
-
-def decay_length_m(props: TrackProperties) -> float:
-    """1/beta, m: beta = (k / (4 E I))^(1/4), k = the rail seat's pad, ballast and subgrade
-    springs in series per sleeper spacing (N/m per m of rail)."""
-    springs = [props.pad_stiffness_N_per_m, props.ballast_stiffness_N_per_m]
-    if not props.rigid_subgrade:
-        springs.append(props.subgrade_stiffness_N_per_m)
-    k_seat = 1.0 / sum(1.0 / k for k in springs)
-    k = k_seat / props.sleeper_spacing_m
-    beta = (k / (4.0 * props.E_Pa * props.I_m4)) ** 0.25
-    return 1.0 / beta
 
 
 def _props(track, sections) -> list[TrackProperties]:

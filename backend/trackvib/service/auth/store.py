@@ -109,8 +109,9 @@ def disable_user(session: Session, name: str, *, by: str | None = None) -> UserR
     before = user_state(row)
     row.disabled = True
     session.flush()
-    audit.record(session, by, "user.disable", "user", row.name, before=before,
-                 after=user_state(row))
+    audit.record(
+        session, by, "user.disable", "user", row.name, before=before, after=user_state(row)
+    )
     return row
 
 
@@ -145,9 +146,7 @@ def create_token(
     return row, secret
 
 
-def list_tokens(
-    session: Session, limit: int = 500, offset: int = 0
-) -> tuple[list[TokenRow], int]:
+def list_tokens(session: Session, limit: int = 500, offset: int = 0) -> tuple[list[TokenRow], int]:
     rows = session.scalars(select(TokenRow).order_by(TokenRow.id).limit(limit).offset(offset))
     total = int(session.scalar(select(func.count()).select_from(TokenRow)) or 0)
     return list(rows.unique()), total
@@ -161,8 +160,9 @@ def revoke_token(session: Session, token_id: int, *, by: str | None = None) -> T
         before = token_state(row)
         row.revoked_at = utcnow()
         session.flush()
-        audit.record(session, by, "token.revoke", "token", row.id, before=before,
-                     after=token_state(row))
+        audit.record(
+            session, by, "token.revoke", "token", row.id, before=before, after=token_state(row)
+        )
     return row
 
 
@@ -201,9 +201,7 @@ def login(session: Session, name: str, password: str, lifetime: timedelta) -> tu
         raise AuthError("bad_credentials", "wrong user name or password")
     if user.disabled:
         raise AuthError("user_disabled", f"user {name!r} is disabled")
-    _, secret = create_token(
-        session, user, user.role, "login", utcnow() + lifetime, by=user.name
-    )
+    _, secret = create_token(session, user, user.role, "login", utcnow() + lifetime, by=user.name)
     return user, secret
 
 

@@ -85,7 +85,10 @@ def celery_config(settings) -> dict[str, Any]:
         "worker_hijack_root_logger": False,
         "task_publish_retry": True,
         "task_publish_retry_policy": {
-            "max_retries": 2, "interval_start": 0, "interval_step": 0.2, "interval_max": 0.5,
+            "max_retries": 2,
+            "interval_start": 0,
+            "interval_step": 0.2,
+            "interval_max": 0.5,
         },
     }
 
@@ -245,4 +248,3 @@ def execute(task, job_id: int) -> str:
     )
     log.info("job %s: %s (task %s)", job_id, status, task.request.id)
     return status
-

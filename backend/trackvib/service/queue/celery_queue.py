@@ -63,8 +63,9 @@ class CeleryQueue(JobQueue):
             ).all()
         for job_id in queued:
             self.notify_submitted(job_id)
-        self._thread = threading.Thread(target=self._sweep_loop, name="trackvib-sweeper",
-                                        daemon=True)
+        self._thread = threading.Thread(
+            target=self._sweep_loop, name="trackvib-sweeper", daemon=True
+        )
         self._thread.start()
 
     def stop(self) -> None:
@@ -79,8 +80,7 @@ class CeleryQueue(JobQueue):
         """Send the job id to the workers. A broker that cannot be reached is logged, not
         raised: the job row is stored and the sweeper sends it once the broker is back."""
         try:
-            self.app.send_task(TASK_NAME, args=[job_id], task_id=task_id(job_id),
-                               queue=QUEUE_NAME)
+            self.app.send_task(TASK_NAME, args=[job_id], task_id=task_id(job_id), queue=QUEUE_NAME)
         except Exception as err:
             log.warning("job %s: could not reach the broker (%s); sent again later", job_id, err)
 
@@ -150,8 +150,13 @@ class CeleryQueue(JobQueue):
             for job in running:
                 asked, started = job.cancel_requested_at, job.started_at
                 if job.cancel_requested and asked is not None and now - asked > grace:
-                    if lifecycle.finish(s, job.id, job.worker_id, JobStatus.CANCELLED,
-                                        "cancelled on request (worker stopped)"):
+                    if lifecycle.finish(
+                        s,
+                        job.id,
+                        job.worker_id,
+                        JobStatus.CANCELLED,
+                        "cancelled on request (worker stopped)",
+                    ):
                         out["killed"].append(job.id)
                 elif started is not None and now - started > wall:
                     lifecycle.fail(

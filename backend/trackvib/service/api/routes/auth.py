@@ -22,8 +22,11 @@ router = APIRouter(prefix="/auth", tags=["auth"])
 )
 def login(body: LoginIn, session: SessionDep, settings: SettingsDep) -> dict:
     if not settings.auth:
-        return {"token": "auth-off", "token_type": "bearer", "user": {"name": "anonymous",
-                                                                       "role": "admin"}}
+        return {
+            "token": "auth-off",
+            "token_type": "bearer",
+            "user": {"name": "anonymous", "role": "admin"},
+        }
     try:
         user, token = store.login(
             session, body.username, body.password, timedelta(hours=settings.login_token_hours)

@@ -150,8 +150,8 @@ def list_jobs(
     section: Annotated[str | None, Query(max_length=100, description="Section id")] = None,
     label: Annotated[str | None, Query(max_length=200)] = None,
     study_id: Annotated[
-        int | None, Query(ge=1, le=MAX_INT, description="A study's window jobs (default: "
-                          "ad-hoc jobs only)")
+        int | None,
+        Query(ge=1, le=MAX_INT, description="A study's window jobs (default: ad-hoc jobs only)"),
     ] = None,
 ) -> dict:
     rows, total = crud.list_jobs(
@@ -218,8 +218,19 @@ def delete_job(job_id: JobId, session: SessionDep, principal: AdminDep) -> None:
     worst = crud.worst_levels(session, [job.id]).get(job.id)
     before = job_out(job, worst_level=worst).model_dump(
         mode="json",
-        include={"id", "label", "status", "limit_set", "limit_set_version", "sections",
-                 "submitted_by", "created_at", "finished_at", "worst_level", "error"},
+        include={
+            "id",
+            "label",
+            "status",
+            "limit_set",
+            "limit_set_version",
+            "sections",
+            "submitted_by",
+            "created_at",
+            "finished_at",
+            "worst_level",
+            "error",
+        },
     )
     audit.record(session, principal.name, "job.delete", "job", job.id, before=before)
     scenario = job.scenario
@@ -268,7 +279,11 @@ def recheck_job(
                 crud.not_assessed_entry(c.section_id, c.covered_from_m, c.covered_to_m, c.note)
             )
     audit.record(
-        session, principal.name, "job.recheck", "job", job_id,
+        session,
+        principal.name,
+        "job.recheck",
+        "job",
+        job_id,
         after={"limit_set": limit_set.name, "limit_set_version": version, "worst_level": worst},
     )
     session.commit()

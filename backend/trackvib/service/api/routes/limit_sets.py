@@ -105,7 +105,11 @@ def create_limit_set(body: LimitSetIn, session: SessionDep, principal: AdminDep)
     session.flush()
     audit.save_version(session, row, principal.name)
     audit.record(
-        session, principal.name, "limit_set.create", "limit_set", row.name,
+        session,
+        principal.name,
+        "limit_set.create",
+        "limit_set",
+        row.name,
         after=audit.limit_set_state(row),
     )
     session.commit()
@@ -161,8 +165,13 @@ def replace_limit_set(
     session.flush()
     audit.save_version(session, row, principal.name)
     audit.record(
-        session, principal.name, "limit_set.replace", "limit_set", row.name,
-        before=before, after=audit.limit_set_state(row),
+        session,
+        principal.name,
+        "limit_set.replace",
+        "limit_set",
+        row.name,
+        before=before,
+        after=audit.limit_set_state(row),
         comment=f"allow_missing: {', '.join(body.allow_missing)}" if body.allow_missing else None,
     )
     session.commit()
@@ -182,7 +191,11 @@ def delete_limit_set(name: Name, session: SessionDep, principal: AdminDep) -> No
             409, "the default limit set cannot be deleted", ["path", "name"], "default_limit_set"
         )
     audit.record(
-        session, principal.name, "limit_set.delete", "limit_set", row.name,
+        session,
+        principal.name,
+        "limit_set.delete",
+        "limit_set",
+        row.name,
         before=audit.limit_set_state(row),
     )
     for ver in audit.list_versions(session, name):

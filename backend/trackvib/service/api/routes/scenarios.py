@@ -73,8 +73,13 @@ def _size_refusals(cost: dict, settings, loc: list[str | int]) -> list[dict]:
             ("track_length_m", "a shorter track means fewer DOFs"),
         ):
             items.append(
-                {"loc": [*loc, field], "msg": f"{why}: {how}", "type": "memory_limit_exceeded",
-                 "estimate": cost, "max_job_memory_MB": settings.max_job_memory_mb}
+                {
+                    "loc": [*loc, field],
+                    "msg": f"{why}: {how}",
+                    "type": "memory_limit_exceeded",
+                    "estimate": cost,
+                    "max_job_memory_MB": settings.max_job_memory_mb,
+                }
             )
     if result > settings.max_result_mb:
         why = (
@@ -87,8 +92,13 @@ def _size_refusals(cost: dict, settings, loc: list[str | int]) -> list[dict]:
             ("duration_s", "a shorter run stores fewer samples"),
         ):
             items.append(
-                {"loc": [*loc, field], "msg": f"{why}: {how}", "type": "result_limit_exceeded",
-                 "estimate": cost, "max_result_MB": settings.max_result_mb}
+                {
+                    "loc": [*loc, field],
+                    "msg": f"{why}: {how}",
+                    "type": "result_limit_exceeded",
+                    "estimate": cost,
+                    "max_result_MB": settings.max_result_mb,
+                }
             )
     return items
 

@@ -47,8 +47,12 @@ def token_out(row: TokenRow, model: type[TokenOut] = TokenOut, **extra) -> Token
 @router.get("/users", response_model=Page[UserOut], summary="Users")
 def list_users(session: SessionDep, page: PageDep) -> dict:
     rows, total = store.list_users(session, page.limit, page.offset)
-    return {"items": [user_out(r) for r in rows], "total": total, "limit": page.limit,
-            "offset": page.offset}
+    return {
+        "items": [user_out(r) for r in rows],
+        "total": total,
+        "limit": page.limit,
+        "offset": page.offset,
+    }
 
 
 @router.post(
@@ -83,8 +87,12 @@ def disable_user(name: UserName, session: SessionDep, principal: AdminDep) -> Us
 @router.get("/tokens", response_model=Page[TokenOut], summary="API and login tokens (no secrets)")
 def list_tokens(session: SessionDep, page: PageDep) -> dict:
     rows, total = store.list_tokens(session, page.limit, page.offset)
-    return {"items": [token_out(r) for r in rows], "total": total, "limit": page.limit,
-            "offset": page.offset}
+    return {
+        "items": [token_out(r) for r in rows],
+        "total": total,
+        "limit": page.limit,
+        "offset": page.offset,
+    }
 
 
 @router.post(

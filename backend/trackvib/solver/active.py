@@ -1,0 +1,159 @@
+"""A window that moves with the train: only the track near the vehicle is integrated.
+
+On a long model most of the rail is either still at rest ahead of the train or has come back
+to rest behind it, yet every Newmark step solves all of it. Here the run is cut into segments
+of the leading wheel's travel; each segment integrates only the DOFs from ``margin`` behind the
+last wheel to ``margin`` ahead of the leading one (over the whole segment). Every other DOF
+holds its displacement with zero velocity and acceleration: ahead of the train that is the
+static equilibrium of the start, behind it the state the rail had when it left the active
+stretch. The held DOFs act on the active ones through the track stiffness (``hold_force``),
+and each segment factorises its own active block.
+
+The margins are ``AHEAD_DECAY_LENGTHS`` and ``BEHIND_DECAY_LENGTHS`` decay lengths ``1/beta``
+of the softest track in the model (Hetenyi 1946, ch. II; Esveld 2001, sec. 6.2: the deflection
+bowl decays as ``exp(-beta x)``), at least ``MIN_ACTIVE_MARGIN_M``.
+tests/test_moving_window.py compares the results with the whole track integrated.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .kernel import ActiveRange
+from .properties import TrackProperties
+
+# Decay lengths of rail kept active ahead of the leading wheel (chosen, assumed): the static
+# bowl is down to exp(-4 pi) = 3.5e-6 there, the same figure as a study window's model ends.
+AHEAD_DECAY_LENGTHS = 4 * math.pi
+# ... and behind the last wheel (chosen, assumed): the rail there still rings after the wheels
+# have passed, which the held DOFs cut off (measured in tests/test_moving_window.py).
+# 8 pi keeps every history and envelope within 0.05 % of the whole track's (4 pi: 0.6 % on the
+# monitored accelerations).
+BEHIND_DECAY_LENGTHS = 8 * math.pi
+# ... but at least this much rail (chosen, assumed), the solver's END_MARGIN_M.
+MIN_ACTIVE_MARGIN_M = 10.0
+# The leading wheel's travel per segment, m (chosen, assumed; bench/moving_window_bench.py): a
+# longer segment integrates more rail per step, a shorter one factorises more often.
+SEGMENT_M = 20.0
+# The moving window is used only when it integrates at most this share of the model's DOFs on
+# average (chosen): on a short model it would save little and change the arithmetic.
+MAX_ACTIVE_SHARE = 0.5
+
+
+def decay_length_m(props: TrackProperties) -> float:
+    """1/beta, m: beta = (k / (4 E I))^(1/4), k = the rail seat's pad, ballast and subgrade
+    springs in series per sleeper spacing (N/m per m of rail); Hetenyi 1946, ch. II."""
+    springs = [props.pad_stiffness_N_per_m, props.ballast_stiffness_N_per_m]
+    if not props.rigid_subgrade:
+        springs.append(props.subgrade_stiffness_N_per_m)
+    k_seat = 1.0 / sum(1.0 / k for k in springs)
+    k = k_seat / props.sleeper_spacing_m
+    beta = (k / (4.0 * props.E_Pa * props.I_m4)) ** 0.25
+    return 1.0 / beta
+
+
+def active_margins_m(
+    props: list[TrackProperties], support_factor_min: float = 1.0
+) -> tuple[float, float]:
+    """Rail kept active behind the last wheel and ahead of the leading one, m, from the
+    softest track: a support scaled by ``support_factor_min`` (soft spots) has a decay length
+    longer by at most its -1/4th power (the pad is not scaled, so the seat softens less)."""
+    longest = max(decay_length_m(p) for p in props)
+    longest /= min(1.0, support_factor_min) ** 0.25
+    return (
+        max(MIN_ACTIVE_MARGIN_M, BEHIND_DECAY_LENGTHS * longest),
+        max(MIN_ACTIVE_MARGIN_M, AHEAD_DECAY_LENGTHS * longest),
+    )
+
+
+@dataclass(frozen=True)
+class Segment:
+    """Steps ``step_begin:step_end`` integrate the DOFs and sleepers of ``active``."""
+
+    step_begin: int
+    step_end: int
+    active: ActiveRange
+
+
+def segment_steps(leading_position_m: np.ndarray, segment_m: float) -> np.ndarray:
+    """Step boundaries (first 0, last the step count) where the leading wheel's travel since
+    the start passes a multiple of ``segment_m``; a standing vehicle is one segment."""
+    n_steps = leading_position_m.size - 1
+    travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(leading_position_m)))])
+    marks = np.arange(segment_m, travel[-1], segment_m)
+    cuts = np.searchsorted(travel, marks)
+    return np.unique(np.concatenate([[0], cuts[(cuts > 0) & (cuts < n_steps)], [n_steps]]))
+
+
+def active_range(
+    node_x_m: np.ndarray,
+    rail_w_dof: np.ndarray,
+    sleeper_node: np.ndarray,
+    n_dofs: int,
+    x_from_m: float,
+    x_to_m: float,
+) -> ActiveRange:
+    """The DOFs and sleepers of the rail nodes from the last node at or before ``x_from_m`` to
+    the first at or after ``x_to_m`` (DOFs are numbered along the track, node by node, each
+    sleeper's DOFs after its rail node: ``mesh.py``)."""
+    n_lo = max(0, int(np.searchsorted(node_x_m, x_from_m, side="right")) - 1)
+    n_hi = min(node_x_m.size - 1, int(np.searchsorted(node_x_m, x_to_m, side="left")))
+    dof_lo = int(rail_w_dof[n_lo])
+    dof_hi = int(rail_w_dof[n_hi + 1]) if n_hi + 1 < node_x_m.size else n_dofs
+    k_lo = int(np.searchsorted(sleeper_node, n_lo, side="left"))
+    k_hi = int(np.searchsorted(sleeper_node, n_hi, side="right"))
+    return ActiveRange(dof_lo, dof_hi, k_lo, k_hi)
+
+
+def plan_segments(
+    leading_position_m: np.ndarray,
+    wheel_offset_m: np.ndarray,
+    node_x_m: np.ndarray,
+    rail_w_dof: np.ndarray,
+    sleeper_node: np.ndarray,
+    n_dofs: int,
+    margin_m: tuple[float, float],
+    segment_m: float = SEGMENT_M,
+) -> tuple[Segment, ...]:
+    """The segments of a run: each integrates from ``margin_m[0]`` behind the last wheel to
+    ``margin_m[1]`` ahead of the leading one, over its steps (wheel ``w`` is at
+    ``leading_position_m - wheel_offset_m[w]``)."""
+    cuts = segment_steps(leading_position_m, segment_m)
+    out = []
+    for n0, n1 in itertools.pairwise(cuts):
+        lead = leading_position_m[n0 : n1 + 1]
+        x_from = float(lead.min() - wheel_offset_m.max() - margin_m[0])
+        x_to = float(lead.max() - wheel_offset_m.min() + margin_m[1])
+        rng = active_range(node_x_m, rail_w_dof, sleeper_node, n_dofs, x_from, x_to)
+        out.append(Segment(int(n0), int(n1), rng))
+    return tuple(out)
+
+
+def active_share(segments: tuple[Segment, ...], n_dofs: int) -> float:
+    """The step-weighted share of the model's DOFs the segments integrate."""
+    steps = sum(s.step_end - s.step_begin for s in segments)
+    if steps == 0 or n_dofs == 0:
+        return 1.0
+    work = sum((s.step_end - s.step_begin) * (s.active.dof_hi - s.active.dof_lo) for s in segments)
+    return work / (steps * n_dofs)
+
+
+def hold_force(
+    force_N: np.ndarray, stiffness: sp.csr_matrix, u: np.ndarray, active: ActiveRange
+) -> np.ndarray:
+    """The active rows' load with the held DOFs at their displacements ``u``: the applied
+    force minus the stiffness coupling to the held DOFs, N (rows outside: the applied force).
+
+    With a held DOF's velocity and acceleration zero, its mass and damping terms in the
+    Newmark right-hand side cancel those of the effective matrix, leaving only ``K u``."""
+    lo, hi = active.dof_lo, active.dof_hi
+    held = u.copy()
+    held[lo:hi] = 0.0
+    f = np.array(force_N, dtype=float, copy=True)
+    f[lo:hi] -= stiffness[lo:hi] @ held
+    return f
