@@ -9,8 +9,8 @@ static equilibrium of the start, behind it the state the rail had when it left t
 stretch. The held DOFs act on the active ones through the track stiffness (``hold_force``),
 and each segment factorises its own active block.
 
-The margins are ``AHEAD_DECAY_LENGTHS`` and ``BEHIND_DECAY_LENGTHS`` decay lengths ``1/beta``
-of the softest track in the model (Hetenyi 1946, ch. II; Esveld 2001, sec. 6.2: the deflection
+The margin is ``ACTIVE_MARGIN_DECAY_LENGTHS`` decay lengths ``1/beta`` of the softest track in
+the model (Hetenyi 1946, ch. II; Esveld 2001, sec. 6.2: the deflection
 bowl decays as ``exp(-beta x)``), at least ``MIN_ACTIVE_MARGIN_M``.
 tests/test_moving_window.py compares the results with the whole track integrated.
 """
@@ -27,14 +27,13 @@ import scipy.sparse as sp
 from .kernel import ActiveRange
 from .properties import TrackProperties
 
-# Decay lengths of rail kept active ahead of the leading wheel (chosen, assumed): the static
-# bowl is down to exp(-4 pi) = 3.5e-6 there, the same figure as a study window's model ends.
-AHEAD_DECAY_LENGTHS = 4 * math.pi
-# ... and behind the last wheel (chosen, assumed): the rail there still rings after the wheels
-# have passed, which the held DOFs cut off (measured in tests/test_moving_window.py).
-# 8 pi keeps every history and envelope within 0.05 % of the whole track's (4 pi: 0.6 % on the
-# monitored accelerations).
-BEHIND_DECAY_LENGTHS = 8 * math.pi
+# Decay lengths of rail kept active behind the last wheel and ahead of the leading one (chosen,
+# assumed): the static bowl is down to exp(-8 pi) = 1e-11 there. What the held rail cuts off
+# is the ringing the wheels leave behind and the small motion ahead of them: with 8 pi every
+# history and envelope stays within 0.01 % of the whole track's, with 4 pi (where the static
+# bowl alone would be down to 3.5e-6) the monitored rail accelerations were 0.3-0.6 % off
+# (tests/test_moving_window.py).
+ACTIVE_MARGIN_DECAY_LENGTHS = 8 * math.pi
 # ... but at least this much rail (chosen, assumed), the solver's END_MARGIN_M.
 MIN_ACTIVE_MARGIN_M = 10.0
 # The leading wheel's travel per segment, m (chosen, assumed; bench/moving_window_bench.py): a
@@ -57,18 +56,13 @@ def decay_length_m(props: TrackProperties) -> float:
     return 1.0 / beta
 
 
-def active_margins_m(
-    props: list[TrackProperties], support_factor_min: float = 1.0
-) -> tuple[float, float]:
+def active_margin_m(props: list[TrackProperties], support_factor_min: float = 1.0) -> float:
     """Rail kept active behind the last wheel and ahead of the leading one, m, from the
     softest track: a support scaled by ``support_factor_min`` (soft spots) has a decay length
     longer by at most its -1/4th power (the pad is not scaled, so the seat softens less)."""
     longest = max(decay_length_m(p) for p in props)
     longest /= min(1.0, support_factor_min) ** 0.25
-    return (
-        max(MIN_ACTIVE_MARGIN_M, BEHIND_DECAY_LENGTHS * longest),
-        max(MIN_ACTIVE_MARGIN_M, AHEAD_DECAY_LENGTHS * longest),
-    )
+    return max(MIN_ACTIVE_MARGIN_M, ACTIVE_MARGIN_DECAY_LENGTHS * longest)
 
 
 @dataclass(frozen=True)
@@ -117,18 +111,18 @@ def plan_segments(
     rail_w_dof: np.ndarray,
     sleeper_node: np.ndarray,
     n_dofs: int,
-    margin_m: tuple[float, float],
+    margin_m: float,
     segment_m: float = SEGMENT_M,
 ) -> tuple[Segment, ...]:
-    """The segments of a run: each integrates from ``margin_m[0]`` behind the last wheel to
-    ``margin_m[1]`` ahead of the leading one, over its steps (wheel ``w`` is at
+    """The segments of a run: each integrates from ``margin_m`` behind the last wheel to
+    ``margin_m`` ahead of the leading one, over its steps (wheel ``w`` is at
     ``leading_position_m - wheel_offset_m[w]``)."""
     cuts = segment_steps(leading_position_m, segment_m)
     out = []
     for n0, n1 in itertools.pairwise(cuts):
         lead = leading_position_m[n0 : n1 + 1]
-        x_from = float(lead.min() - wheel_offset_m.max() - margin_m[0])
-        x_to = float(lead.max() - wheel_offset_m.min() + margin_m[1])
+        x_from = float(lead.min() - wheel_offset_m.max() - margin_m)
+        x_to = float(lead.max() - wheel_offset_m.min() + margin_m)
         rng = active_range(node_x_m, rail_w_dof, sleeper_node, n_dofs, x_from, x_to)
         out.append(Segment(int(n0), int(n1), rng))
     return tuple(out)

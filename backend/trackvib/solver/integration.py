@@ -14,7 +14,7 @@ import scipy.sparse as sp
 from .active import (
     MAX_ACTIVE_SHARE,
     Segment,
-    active_margins_m,
+    active_margin_m,
     active_share,
     hold_force,
     plan_segments,
@@ -253,7 +253,7 @@ def moving_segments(model: Model) -> tuple[Segment, ...] | None:
     if s.solver.moving_window == "off" or s.initial_state != "static_equilibrium":
         return None
     factor = model.excitation.stiffness_factor
-    margin = active_margins_m(
+    margin = active_margin_m(
         [r.props for r in res.regions],
         float(np.min(factor)) if factor is not None and np.size(factor) else 1.0,
     )
