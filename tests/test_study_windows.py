@@ -118,3 +118,23 @@ def test_a_lightly_damped_body_caps_the_settling_run_and_says_so():
     slow = margins_for("zhai-2004", SECTIONS, "cc2600", 5)
     assert slow.settle_m == pytest.approx(max(car["length_m"], 3 * tau * 5 / 3.6))
     assert "capped" not in slow.basis
+
+
+@pytest.mark.parametrize(("length", "expected"), [(400, 250), (2000, 500), (10_000, 1000)])
+def test_the_default_window_is_a_quarter_of_the_range_within_its_bounds(length, expected):
+    m = margins_for("zhai-2004", SECTIONS, "manchester-coach", 120)
+    plan = plan_windows(0, length, m, slowest_speed_kmh=120)
+    assert plan.window_m == expected
+    assert len(plan.windows) == math.ceil(length / expected)
+
+
+def test_a_slow_run_gets_windows_it_crosses_within_the_run_time_cap():
+    from trackvib.study.windows import MAX_WINDOW_RUN_S
+
+    m = margins_for("zhai-2004", SECTIONS, "manchester-coach", 20)
+    plan = plan_windows(0, 10_000, m, slowest_speed_kmh=20)
+    travel = plan.window_m + m.run_in_m + m.run_out_m
+    assert travel / (20 / 3.6) == pytest.approx(MAX_WINDOW_RUN_S)
+    assert plan.window_m < 1000
+    # an asked window length is kept
+    assert plan_windows(0, 10_000, m, 900, slowest_speed_kmh=20).window_m == 900

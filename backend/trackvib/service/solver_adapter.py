@@ -140,7 +140,13 @@ def plan_study(
         except ValueError as err:
             raise ScenarioInvalidError([{"loc": ["runs", i], "msg": str(err)}]) from err
     try:
-        return study.plan_windows(from_m, to_m, study.combined(margins), window_m)
+        return study.plan_windows(
+            from_m,
+            to_m,
+            study.combined(margins),
+            window_m,
+            slowest_speed_kmh=min(speed for _, speed in runs),
+        )
     except ValueError as err:
         raise ScenarioInvalidError([{"loc": ["window_m"], "msg": str(err)}]) from err
 

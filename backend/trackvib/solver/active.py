@@ -137,6 +137,38 @@ def active_share(segments: tuple[Segment, ...], n_dofs: int) -> float:
     return work / (steps * n_dofs)
 
 
+def moving_segments(
+    mode: str,
+    initial_state: str,
+    props: list[TrackProperties],
+    support_factor_min: float,
+    leading_position_m: np.ndarray,
+    wheel_offset_m: np.ndarray,
+    node_x_m: np.ndarray,
+    rail_w_dof: np.ndarray,
+    sleeper_node: np.ndarray,
+    n_dofs: int,
+) -> tuple[Segment, ...] | None:
+    """The moving window's segments, or None where the whole track is to be integrated:
+    asked so (``mode`` "off"), an unloaded start (the whole track moves from t = 0), or a
+    model short enough that the window would integrate more than ``MAX_ACTIVE_SHARE`` of it.
+    The solver (``integration.run``) and the cost estimate both decide here."""
+    if mode == "off" or initial_state != "static_equilibrium":
+        return None
+    segments = plan_segments(
+        leading_position_m,
+        wheel_offset_m,
+        node_x_m,
+        rail_w_dof,
+        sleeper_node,
+        n_dofs,
+        active_margin_m(props, support_factor_min),
+    )
+    if active_share(segments, n_dofs) > MAX_ACTIVE_SHARE:
+        return None
+    return segments
+
+
 def hold_force(
     force_N: np.ndarray, stiffness: sp.csr_matrix, u: np.ndarray, active: ActiveRange
 ) -> np.ndarray:

@@ -5,6 +5,9 @@ A simple model of the work, each term with one constant calibrated on this machi
 
 - set-up: assembly and static solves per DOF, plus the compliance (inverse-matrix) columns,
   one full-length solve per rail DOF that a wheel passes over;
+- with the moving window (``active.py``, decided by the same ``moving_segments`` as the
+  solver) no whole-track factor and columns, but a factor and columns per segment, per
+  active DOF; the steps then solve only the active DOFs;
 - per step: the track's linear solve (per DOF) and the wheel-rail coupling (per wheel pair);
 - output: building and packing each stored sample.
 
@@ -19,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .active import active_share, moving_segments
 from .resolve import Resolved, resolve
 from .scenario import Scenario, parse_scenario
 from .track import rail_nodes, sleeper_positions
@@ -30,6 +34,9 @@ SECONDS_PER_COLUMN_DOF = 3.2e-8  # one compliance column: a solve over every DOF
 # The columns' cost grows faster than linearly (columns x DOFs, and full-length vectors fall
 # out of the caches): fit over 2,000 to 83,000 DOFs, per column-DOF ~ DOFs^0.35.
 COLUMN_SIZE_EXPONENT = 0.35
+# per segment of the moving window and active DOF: the block's factor, its compliance columns
+# and the held DOFs' load (calibrated on bench/study_core_bench.py's 1000 m window, 2026-12-13)
+SECONDS_PER_SEGMENT_DOF = 1.3e-5
 SECONDS_PER_STEP_DOF = 3.5e-8  # Newmark predictor and skyline back-substitution
 SECONDS_PER_STEP_WHEEL_PAIR = 8e-7  # Newton on the coupled contacts (Jacobian ~ wheels^2)
 SECONDS_PER_SAMPLE = 2.5e-7  # one stored history sample: rounding, lists, packing
@@ -82,6 +89,33 @@ def _columns(res, nodes: np.ndarray) -> int:
     return 2 * int(covered.sum())
 
 
+def _moving_window(res: Resolved, nodes: np.ndarray, sleeper_node: np.ndarray):
+    """(segments, step-weighted active DOFs) of the moving window the solver will use on this
+    mesh, or None. The DOF numbering is the mesh's with the base track's ballast blocks; the
+    soft spots' longer margins are left out (the estimate runs no excitation)."""
+    s = res.scenario
+    rigid = res.regions[0].props.rigid_subgrade
+    per_node = np.full(nodes.size, 2)
+    per_node[sleeper_node] += 1 if rigid else 2
+    rail_w_dof = np.concatenate([[0], np.cumsum(per_node)[:-1]])
+    n_dofs = int(per_node.sum())
+    segments = moving_segments(
+        s.solver.moving_window,
+        s.initial_state,
+        [r.props for r in res.regions],
+        1.0,
+        res.leading_position_m(res.step_times_s()),
+        res.vehicle.wheel_offset_m,
+        nodes,
+        rail_w_dof,
+        sleeper_node,
+        n_dofs,
+    )
+    if segments is None:
+        return None
+    return len(segments), active_share(segments, n_dofs) * n_dofs
+
+
 def estimate_cost(scenario: Resolved | Scenario | dict) -> CostEstimate:
     """Size, wall time, peak memory and stored result size of a scenario (raises
     ScenarioError if invalid). Pass the ``Resolved`` scenario when there is one: it is not
@@ -92,7 +126,7 @@ def estimate_cost(scenario: Resolved | Scenario | dict) -> CostEstimate:
     L = s.track_length_m
     regions = list(res.regions)
     sleepers = sleeper_positions(L, regions)
-    nodes, _ = rail_nodes(L, sleepers, regions)
+    nodes, sleeper_node = rail_nodes(L, sleepers, regions)
     ballast = 0 if regions[0].props.rigid_subgrade else sleepers.size
     dofs = 2 * nodes.size + sleepers.size + ballast + veh.n_dofs
     steps, n_w = res.n_steps, veh.n_wheels
@@ -107,11 +141,19 @@ def estimate_cost(scenario: Resolved | Scenario | dict) -> CostEstimate:
     samples = n_out * (track_channels + vehicle_channels)
     cols = _columns(res, nodes)
     window = min(dofs, WINDOW_M * np.sqrt(res.time_step_s / 2.5e-4) * dofs / L)
+    moving = _moving_window(res, nodes, sleeper_node)
+    if moving is None:
+        solve_setup = SECONDS_PER_COLUMN_DOF * cols * dofs * (dofs / 1e4) ** COLUMN_SIZE_EXPONENT
+        step_dofs = dofs
+    else:
+        segments, step_dofs = moving
+        solve_setup = SECONDS_PER_SEGMENT_DOF * segments * step_dofs
+        window = min(window, step_dofs)
     seconds = (
         SETUP_SECONDS
         + SETUP_SECONDS_PER_DOF * dofs
-        + SECONDS_PER_COLUMN_DOF * cols * dofs * (dofs / 1e4) ** COLUMN_SIZE_EXPONENT
-        + steps * (SECONDS_PER_STEP_DOF * dofs + SECONDS_PER_STEP_WHEEL_PAIR * n_w * n_w)
+        + solve_setup
+        + steps * (SECONDS_PER_STEP_DOF * step_dofs + SECONDS_PER_STEP_WHEEL_PAIR * n_w * n_w)
         + SECONDS_PER_SAMPLE * samples
     )
     memory_B = (

@@ -11,14 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 
-from .active import (
-    MAX_ACTIVE_SHARE,
-    Segment,
-    active_margin_m,
-    active_share,
-    hold_force,
-    plan_segments,
-)
+from .active import Segment, active_share, hold_force, moving_segments
 from .compliance import inverse_columns, track_compliance
 from .errors import SolverError
 from .kernel import (
@@ -244,31 +237,24 @@ def _inputs(
     )
 
 
-def moving_segments(model: Model) -> tuple[Segment, ...] | None:
-    """The moving window's segments (``active.py``), or None where the whole track is to be
-    integrated: asked so, an unloaded start (the whole track moves from t = 0), or a model
-    short enough that the window would integrate more than ``MAX_ACTIVE_SHARE`` of it."""
+def run_segments(model: Model) -> tuple[Segment, ...] | None:
+    """The moving window's segments for ``model`` (``active.moving_segments``), or None for
+    the whole track."""
     res, track = model.res, model.track
     s = res.scenario
-    if s.solver.moving_window == "off" or s.initial_state != "static_equilibrium":
-        return None
     factor = model.excitation.stiffness_factor
-    margin = active_margin_m(
+    return moving_segments(
+        s.solver.moving_window,
+        s.initial_state,
         [r.props for r in res.regions],
         float(np.min(factor)) if factor is not None and np.size(factor) else 1.0,
-    )
-    segments = plan_segments(
         model.leading_position_m,
         res.vehicle.wheel_offset_m,
         track.node_x_m,
         track.rail_w_dof,
         track.sleeper_node,
         track.n_dofs,
-        margin,
     )
-    if active_share(segments, track.n_dofs) > MAX_ACTIVE_SHARE:
-        return None
-    return segments
 
 
 def segment_inputs(
@@ -422,7 +408,7 @@ def run(
     """Integrate the scenario; raise SolverError if Newton-Raphson fails.
 
     The whole track is integrated, or only the stretch near the vehicle (``active.py``,
-    ``moving_segments``). ``progress(fraction)`` is called between set-up stages and during the
+    ``run_segments``). ``progress(fraction)`` is called between set-up stages and during the
     compliance columns (the first ``setup_share`` of the progress), then after every chunk
     (about 1 % of the steps, or ``chunk_steps``); ``on_chunk(model, step, state)`` sees the
     state there (tests).
@@ -430,7 +416,7 @@ def run(
     t_setup = time.perf_counter()
     model = build_model(res, excitation)
     track, veh = model.track, res.vehicle
-    segments = moving_segments(model)
+    segments = run_segments(model)
     n_active = (
         track.n_dofs
         if segments is None

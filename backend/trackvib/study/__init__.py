@@ -5,7 +5,8 @@ No web, database or queue here (see docs/study.md). The API:
 
 - ``margins_for(track, sections, vehicle) -> Margins``: run-in / run-out from the decay length
   and the vehicle (``decay_length_m(props)`` is the formula on its own);
-- ``plan_windows(from_m, to_m, margins, window_m=None, sleeper_spacing_m=0.6) -> WindowPlan``;
+- ``plan_windows(from_m, to_m, margins, window_m=None, sleeper_spacing_m=0.6,
+  slowest_speed_kmh=None) -> WindowPlan`` (``default_window_m`` when no ``window_m``);
 - ``combined(margins_list) -> Margins``: the margins that suit every run of a study;
 - ``window_scenario(window, track=..., sections=..., vehicle=..., speed_kmh=...,
   irregularity=None, extra=None) -> dict``: the scenario of one window x run, with
@@ -29,6 +30,7 @@ from .windows import (
     WindowPlan,
     combined,
     decay_length_m,
+    default_window_m,
     margins_for,
     plan_windows,
 )
@@ -44,6 +46,7 @@ __all__ = [
     "WindowPlan",
     "combined",
     "decay_length_m",
+    "default_window_m",
     "margins_for",
     "plan_windows",
     "stitch_envelope",

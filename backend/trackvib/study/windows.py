@@ -53,11 +53,19 @@ SETTLE_TIME_CONSTANTS = 3.0
 # bounce, zeta ~ 2 %, tau ~ 4.7 s) does not make every window's run-in hundreds of metres; the
 # basis then says the vehicle's slowest motion is only partly re-established.
 MAX_SETTLE_M = 200.0
-# Default window own stretch, m (chosen, assumed): with the coach's margins at 120 km/h (~180 m)
-# a 250 m window is a ~430 m model of ~46,500 steps on the default mesh, 15-18 s wall on this
-# shared 2-core machine (bench/study_core_bench.py, 2026-12-13; solver/cost.py: 14 s).
-DEFAULT_WINDOW_M = 250.0
-
+# Default window own stretch (chosen, assumed): a quarter of the range, so that a study spreads
+# over a few workers, but at least MIN_DEFAULT_WINDOW_M and at most DEFAULT_WINDOW_M. The solver
+# integrates only the track near the vehicle (solver/active.py), so a window's cost grows with
+# its length, not its square: long windows pay the margins (~180 m for the coach at 120 km/h)
+# less often. A 1000 m window of the coach at 120 km/h is ~140,000 steps, ~10 s wall on this
+# shared 2-core machine (bench/study_core_bench.py).
+DEFAULT_WINDOW_M = 1000.0
+MIN_DEFAULT_WINDOW_M = 250.0
+DEFAULT_WINDOWS = 4
+# Simulated time a default window may take for the slowest run, s (chosen, assumed): below the
+# solver's 120 s cap on one run (resolve.MAX_DURATION_S), so slow trains get shorter windows.
+MAX_WINDOW_RUN_S = 100.0
+MIN_WINDOW_M = 20.0  # the shortest own stretch (the study schema's lower bound)
 
 @dataclass(frozen=True)
 class Margins:
@@ -207,20 +215,39 @@ def combined(margins: list[Margins]) -> Margins:
     )
 
 
+def default_window_m(
+    length_m: float, margins: Margins, slowest_speed_kmh: float | None = None
+) -> float:
+    """The planner's own stretch for a range of ``length_m``, m: a quarter of it within
+    MIN_DEFAULT_WINDOW_M..DEFAULT_WINDOW_M, and short enough that the slowest run crosses
+    stretch and margins in MAX_WINDOW_RUN_S (at least MIN_WINDOW_M)."""
+    w = min(DEFAULT_WINDOW_M, max(MIN_DEFAULT_WINDOW_M, length_m / DEFAULT_WINDOWS))
+    if slowest_speed_kmh is not None and slowest_speed_kmh > 0:
+        reach = slowest_speed_kmh / 3.6 * MAX_WINDOW_RUN_S - margins.run_in_m - margins.run_out_m
+        w = min(w, max(MIN_WINDOW_M, reach))
+    return w
+
+
 def plan_windows(
     from_m: float,
     to_m: float,
     margins: Margins,
     window_m: float | None = None,
     sleeper_spacing_m: float = 0.6,
+    slowest_speed_kmh: float | None = None,
 ) -> WindowPlan:
     """Split ``[from_m, to_m)`` into n = ceil(length / window_m) equal windows (the last ends
-    exactly at ``to_m``); each models its stretch plus the margins, its ends rounded outwards to
-    the sleeper grid from chainage 0 (sleepers at (k + 1/2) spacing), so every window and a
-    single run over the range put the sleepers at the same chainages."""
+    exactly at ``to_m``; ``window_m`` default: ``default_window_m``); each models its stretch
+    plus the margins, its ends rounded outwards to the sleeper grid from chainage 0 (sleepers
+    at (k + 1/2) spacing), so every window and a single run over the range put the sleepers at
+    the same chainages."""
     if not to_m > from_m:
         raise ValueError(f"to_m ({to_m:g} m) must be greater than from_m ({from_m:g} m)")
-    w = DEFAULT_WINDOW_M if window_m is None else float(window_m)
+    w = (
+        default_window_m(to_m - from_m, margins, slowest_speed_kmh)
+        if window_m is None
+        else float(window_m)
+    )
     if not w > 0:
         raise ValueError(f"window_m must be positive, got {window_m!r}")
     n = max(1, math.ceil((to_m - from_m) / w * (1 - 1e-12)))
