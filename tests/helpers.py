@@ -103,7 +103,6 @@ def hertz_constant_zhai(radius_m: float) -> float:
     return (4.57e-8 * radius_m ** (-0.149)) ** -1.5
 
 
-
 def wait_for(
     what: str, predicate: Callable[[], Any], timeout: float = 120.0, interval: float = 0.1
 ) -> Any:
@@ -131,8 +130,13 @@ def coverage_repro(prefix: str = "") -> dict:
         "sections": [
             {"id": f"{prefix}S1", "start_m": 0, "end_m": 60},
             {"id": f"{prefix}S2", "start_m": 60, "end_m": 140},
-            {"id": f"{prefix}S9", "label": "very soft", "start_m": 140, "end_m": 150,
-             "track": {"ballast": {"stiffness_N_per_m": 2e6}}},
+            {
+                "id": f"{prefix}S9",
+                "label": "very soft",
+                "start_m": 140,
+                "end_m": 150,
+                "track": {"ballast": {"stiffness_N_per_m": 2e6}},
+            },
         ],
         "defects": [{"type": "rail_dip", "position_m": 145, "length_m": 1.0, "depth_mm": 3}],
     }

@@ -10,8 +10,14 @@ import pytest
 from trackvib import simulate
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.json"))
-DEFECT_TYPES = {"rail_dip", "wheel_flat", "corrugation", "voided_sleeper", "soft_spot",
-                "stiffness_transition"}
+DEFECT_TYPES = {
+    "rail_dip",
+    "wheel_flat",
+    "corrugation",
+    "voided_sleeper",
+    "soft_spot",
+    "stiffness_transition",
+}
 
 
 def test_one_example_per_defect_type():

@@ -249,3 +249,27 @@ def test_the_whole_track_is_integrated_when_asked_on_an_unloaded_start_or_a_shor
         case["duration_s"] = 0.5
     r = simulate(case).to_dict()
     assert r["run"]["moving_window"] is None
+
+
+def test_near_the_critical_speed_the_margin_grows_and_then_the_whole_track_is_integrated():
+    """The steady bowl of a load at speed v on a Winkler beam decays as
+    exp(-beta sqrt(1 - (v/v_cr)^2) |x|): EI r^4 + m v^2 r^2 + k = 0 with r = beta (a + i b)."""
+    from trackvib.solver.active import MAX_CRITICAL_SPEED_RATIO, critical_speed_m_per_s
+
+    props = [r.props for r in _model(COACH_CASE).res.regions]
+    p = props[0]
+    k = p.support_stiffness_N_per_m / p.sleeper_spacing_m
+    m = p.mass_kg_per_m + (p.sleeper_mass_kg + p.ballast_mass_kg) / p.sleeper_spacing_m
+    v_cr = critical_speed_m_per_s(p)
+    assert v_cr == pytest.approx((4 * k * p.E_Pa * p.I_m4 / m**2) ** 0.25)
+    # the decay rate from the characteristic equation's roots, against the margin's factor
+    a = 0.6
+    v = a * v_cr
+    roots = np.roots([p.E_Pa * p.I_m4, 0.0, m * v**2, 0.0, k])
+    beta = (k / (4 * p.E_Pa * p.I_m4)) ** 0.25
+    assert np.min(np.abs(roots.real)) == pytest.approx(beta * np.sqrt(1 - a * a), rel=1e-9)
+    slowest = min(critical_speed_m_per_s(q) for q in props)
+    still = active_margin_m(props)
+    moving = active_margin_m(props, speed_m_per_s=0.6 * slowest)
+    assert moving > still
+    assert active_margin_m(props, speed_m_per_s=1.01 * MAX_CRITICAL_SPEED_RATIO * slowest) == np.inf

@@ -90,8 +90,11 @@ def _errors(scenario: dict) -> list[dict]:
         ),
         ({"start_position_m": 5.0}, ["start_position_m"], "behind the start"),
         ({"monitored_points_m": [500.0]}, ["monitored_points_m", 0], "outside the track"),
-        ({"duration_s": 100.0, "time_step_s": 1e-5, "track_length_m": 4000.0},
-         ["time_step_s"], "more than the 1,000,000"),
+        (
+            {"duration_s": 100.0, "time_step_s": 1e-5, "track_length_m": 4000.0},
+            ["time_step_s"],
+            "more than the 1,000,000",
+        ),
     ],
 )
 def test_invalid_scenario_names_field_and_reason(change, loc, words):

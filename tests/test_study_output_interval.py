@@ -17,8 +17,13 @@ WHEEL = {"type": "single_wheel", "mass_kg": 900, "static_load_kN": 100, "wheel_r
 def test_output_interval_changes_no_maximum_or_envelope():
     margins = study.margins_for(TRACK, SECTIONS, WHEEL, 100)
     window = study.plan_windows(0, 30, margins, 30).windows[0]
-    kw = dict(track=TRACK, sections=SECTIONS, vehicle=WHEEL, speed_kmh=100,
-              irregularity={"spectrum": "fra-5", "seed": 2})
+    kw = dict(
+        track=TRACK,
+        sections=SECTIONS,
+        vehicle=WHEEL,
+        speed_kmh=100,
+        irregularity={"spectrum": "fra-5", "seed": 2},
+    )
     full = simulate(study.window_scenario(window, **kw)).to_dict()
     thin = simulate(
         study.window_scenario(window, extra={"output_interval_s": WINDOW_OUTPUT_INTERVAL_S}, **kw)

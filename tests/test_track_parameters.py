@@ -28,8 +28,14 @@ def test_ballast_and_subgrade_from_geometry():
     """Seed eq. 17 (mass), 18 (stiffness) and corrected eq. 21 (subgrade from K30)."""
     d = track_preset("seed-ballasted")
     rho, E_b, K30 = 1900.0, 1.1e8, 9e7
-    d["ballast"].update({"mass_kg": None, "stiffness_N_per_m": None, "density_kg_per_m3": rho,
-                         "elastic_modulus_Pa": E_b})
+    d["ballast"].update(
+        {
+            "mass_kg": None,
+            "stiffness_N_per_m": None,
+            "density_kg_per_m3": rho,
+            "elastic_modulus_Pa": E_b,
+        }
+    )
     d["subgrade"].update({"stiffness_N_per_m": None, "modulus_Pa_per_m": K30})
     p = track_properties(d, [], ErrorList())
     h, a = 0.45, math.radians(35.0)

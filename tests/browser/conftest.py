@@ -75,29 +75,70 @@ class Server:
 
     def cli(self, *args: str, stdin: str | None = None) -> str:
         """Run `trackvib ARGS` on this server's database; its stdout."""
-        proc = subprocess.run([sys.executable, "-m", "trackvib.cli", *args], cwd=REPO,
-                              env=self.env, input=stdin, capture_output=True, text=True,
-                              timeout=120)
+        proc = subprocess.run(
+            [sys.executable, "-m", "trackvib.cli", *args],
+            cwd=REPO,
+            env=self.env,
+            input=stdin,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert proc.returncode == 0, f"trackvib {' '.join(args)}: {proc.stdout}{proc.stderr}"
         return proc.stdout
 
     def start(self) -> Server:
         # migrate first (the same as `trackvib migrate`), then the users, then serve
-        subprocess.run([sys.executable, "-m", "trackvib.service", "migrate"], cwd=REPO,
-                       env=self.env, check=True, capture_output=True, timeout=120)
+        subprocess.run(
+            [sys.executable, "-m", "trackvib.service", "migrate"],
+            cwd=REPO,
+            env=self.env,
+            check=True,
+            capture_output=True,
+            timeout=120,
+        )
         for role, (name, password) in self.users.items():
-            self.cli("users", "add", "--user", name, "--role", role, "--password-stdin",
-                     stdin=password + "\n")
-        out = self.cli("token", "create", "--user", API_TOKEN_USER, "--role", "admin",
-                       "--name", "browser-tests")
+            self.cli(
+                "users",
+                "add",
+                "--user",
+                name,
+                "--role",
+                role,
+                "--password-stdin",
+                stdin=password + "\n",
+            )
+        out = self.cli(
+            "token",
+            "create",
+            "--user",
+            API_TOKEN_USER,
+            "--role",
+            "admin",
+            "--name",
+            "browser-tests",
+        )
         token = out.strip().splitlines()[-1].strip()
         assert token and " " not in token, f"no token on the last line of: {out!r}"
         self.api.headers["Authorization"] = f"Bearer {token}"
         self._log = open(self.log_path, "ab")  # noqa: SIM115
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "trackvib.service", "serve", "--host", "127.0.0.1",
-             "--port", str(self.port), "--workers", "2"],
-            cwd=REPO, env=self.env, stdout=self._log, stderr=subprocess.STDOUT,
+            [
+                sys.executable,
+                "-m",
+                "trackvib.service",
+                "serve",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(self.port),
+                "--workers",
+                "2",
+            ],
+            cwd=REPO,
+            env=self.env,
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
             start_new_session=True,
         )
 
@@ -156,8 +197,11 @@ class ConsoleLog:
     wrong order of levels on purpose; exactly those 422 network lines are not counted. Every
     other console error (and every uncaught exception) fails the test."""
 
-    EXPECTED_4XX = ("/api/v1/scenarios/validate", "/api/v1/limit-sets",
-                    "/api/v1/limit-sets/strict-soft-spots")
+    EXPECTED_4XX = (
+        "/api/v1/scenarios/validate",
+        "/api/v1/limit-sets",
+        "/api/v1/limit-sets/strict-soft-spots",
+    )
 
     def __init__(self) -> None:
         self.errors: list[str] = []
@@ -178,8 +222,10 @@ class ConsoleLog:
         if text.startswith(prefix + "422") and url.endswith(self.EXPECTED_4XX):
             self.ignored.append(f"{text} ({url})")
             return
-        if any(text.startswith(f"{prefix}{status}") and url.split("?")[0].endswith(path)
-               for status, path in self.expected):
+        if any(
+            text.startswith(f"{prefix}{status}") and url.split("?")[0].endswith(path)
+            for status, path in self.expected
+        ):
             self.ignored.append(f"{text} ({url})")
             return
         self.errors.append(f"console: {text} ({url})")
@@ -188,8 +234,9 @@ class ConsoleLog:
         self.errors.append(f"pageerror: {err}")
 
 
-def wait_for_function_under_csp(pg, expression: str, arg: Any = None,
-                                timeout: float | None = None, polling: Any = None) -> Any:
+def wait_for_function_under_csp(
+    pg, expression: str, arg: Any = None, timeout: float | None = None, polling: Any = None
+) -> Any:
     """``page.wait_for_function`` with no eval in the page: Playwright's own builds the
     predicate with ``new Function`` inside the page, which the dashboard's CSP (script-src
     'self', service/security.py) refuses; ``page.evaluate`` goes through the DevTools protocol,
@@ -218,8 +265,9 @@ def login(page, server: Server, role: str = "admin") -> None:
 
 
 def _tab(browser, **context_args: Any) -> tuple[Any, Any]:
-    context = browser.new_context(**{"viewport": {"width": 1366, "height": 768},
-                                     "accept_downloads": True, **context_args})
+    context = browser.new_context(
+        **{"viewport": {"width": 1366, "height": 768}, "accept_downloads": True, **context_args}
+    )
     pg = context.new_page()
     log = ConsoleLog()
     pg.on("console", log.on_console)

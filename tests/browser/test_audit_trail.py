@@ -30,8 +30,10 @@ def test_limit_set_edited_twice_shows_both_versions_with_who_and_what(page, serv
     quantities = default_quantities(server)
     assert "rail_deflection_mm" in quantities
     dropped = sorted(q for q in quantities if q != "rail_deflection_mm")[0]
-    r = server.api.post("/limit-sets", json={"name": "hist-set", "description": "history test",
-                                             "quantities": quantities})
+    r = server.api.post(
+        "/limit-sets",
+        json={"name": "hist-set", "description": "history test", "quantities": quantities},
+    )
     assert r.status_code in (200, 201), r.text
     assert r.json()["version"] == 1
     old_alert = quantities["rail_deflection_mm"]["alert"]
@@ -67,8 +69,9 @@ def test_limit_set_edited_twice_shows_both_versions_with_who_and_what(page, serv
     # the History panel after a reload: three versions, newest first, with who and what
     page.reload()
     page.wait_for_selector("[data-testid=ls-version-3]")
-    order = page.eval_on_selector_all("[data-testid=ls-history-table] tbody tr",
-                                      "rs => rs.map(r => r.dataset.testid)")
+    order = page.eval_on_selector_all(
+        "[data-testid=ls-history-table] tbody tr", "rs => rs.map(r => r.dataset.testid)"
+    )
     assert order == ["ls-version-3", "ls-version-2", "ls-version-1"]
     versions = server.api.get("/limit-sets/hist-set/versions").json()["items"]
     by_version = {v["version"]: v for v in versions}
@@ -130,11 +133,13 @@ def test_resolve_needs_a_comment_and_the_review_shows_who_and_why(anon_page, ser
 
 
 def test_audit_page_lists_events_for_admins_only(page, server, artifacts):
-    r = server.api.post("/limit-sets", json={"name": "audit-probe",
-                                             "quantities": default_quantities(server)})
+    r = server.api.post(
+        "/limit-sets", json={"name": "audit-probe", "quantities": default_quantities(server)}
+    )
     assert r.status_code in (200, 201), r.text
-    events = server.api.get("/audit", params={"action": "limit_set.create",
-                                              "target_id": "audit-probe"}).json()["items"]
+    events = server.api.get(
+        "/audit", params={"action": "limit_set.create", "target_id": "audit-probe"}
+    ).json()["items"]
     assert len(events) == 1
 
     assert page.locator("[data-testid=nav-audit]").is_visible()
@@ -148,7 +153,8 @@ def test_audit_page_lists_events_for_admins_only(page, server, artifacts):
     page.select_option("[data-testid=audit-action]", "limit_set.create")
     page.wait_for_function(
         "(() => { const rs = [...document.querySelectorAll('#audit-table tbody tr')];"
-        " return rs.length > 0 && rs.every(r => r.dataset.action === 'limit_set.create'); })()")
+        " return rs.length > 0 && rs.every(r => r.dataset.action === 'limit_set.create'); })()"
+    )
     page.fill("[data-testid=audit-target-id]", "audit-probe")
     page.wait_for_function("document.querySelectorAll('#audit-table tbody tr').length === 1")
     row = page.locator(f"[data-testid=audit-row-{events[0]['id']}]")
@@ -160,8 +166,10 @@ def test_audit_page_lists_events_for_admins_only(page, server, artifacts):
 def test_recheck_control_shows_levels_beside_the_stored_ones(page, server, artifacts):
     job_id = ensure_weak_job(server)
     job = server.api.get(f"/jobs/{job_id}").json()
-    stored = {(c["section_id"], c["quantity"]): c
-              for c in server.api.get(f"/jobs/{job_id}/result").json()["checks"]}
+    stored = {
+        (c["section_id"], c["quantity"]): c
+        for c in server.api.get(f"/jobs/{job_id}/result").json()["checks"]
+    }
     key = ("S2", "rail_deflection_mm")
     assert stored[key]["level"] in LEVELS  # the soft spot is flagged by the default set
 
@@ -196,8 +204,9 @@ def test_recheck_control_shows_levels_beside_the_stored_ones(page, server, artif
     assert v1[key]["level"] is None
     assert page.get_attribute(cell, "data-level") == "ok"
     # the stored level stays beside it, and the page says the re-check is not stored
-    assert page.get_attribute("[data-testid=check-S2-rail_deflection_mm]", "data-level") == \
-        norm_level(stored[key]["level"])
+    assert page.get_attribute(
+        "[data-testid=check-S2-rail_deflection_mm]", "data-level"
+    ) == norm_level(stored[key]["level"])
     assert "not stored" in page.inner_text("[data-testid=recheck-head]")
     page.locator("#checks-panel").scroll_into_view_if_needed()
     page.screenshot(path=str(artifacts / "recheck.png"))
@@ -206,8 +215,10 @@ def test_recheck_control_shows_levels_beside_the_stored_ones(page, server, artif
     assert page.get_attribute(cell, "data-level") == norm_level(latest[key]["level"])
     assert latest[key]["level"] == stored[key]["level"]
     # nothing stored: the job's checks are those of its own run
-    again = {(c["section_id"], c["quantity"]): c["level"]
-             for c in server.api.get(f"/jobs/{job_id}/result").json()["checks"]}
+    again = {
+        (c["section_id"], c["quantity"]): c["level"]
+        for c in server.api.get(f"/jobs/{job_id}/result").json()["checks"]
+    }
     assert again == {k: c["level"] for k, c in stored.items()}
 
 

@@ -16,8 +16,11 @@ GREY = "rgb(86, 98, 109)"  # .lvl-not_assessed text colour (#56626d)
 @pytest.fixture(scope="module")
 def repro_job(server) -> dict:
     job = server.api.post("/jobs", json={"scenario": REPRO, "label": "coverage repro"}).json()
-    wait_for("the coverage job", lambda: server.api.get(f"/jobs/{job['id']}").json()["status"]
-             in ("succeeded", "failed"), timeout=180)
+    wait_for(
+        "the coverage job",
+        lambda: server.api.get(f"/jobs/{job['id']}").json()["status"] in ("succeeded", "failed"),
+        timeout=180,
+    )
     res = server.api.get(f"/jobs/{job['id']}/result").json()
     assert server.api.get(f"/jobs/{job['id']}").json()["status"] == "succeeded"
     return {"id": job["id"], "result": res}
@@ -37,8 +40,10 @@ def test_result_page_says_not_assessed_never_ok(page, server, repro_job, artifac
     page.goto(server.url + f"/#/jobs/{repro_job['id']}")
     badge = page.locator("[data-testid=section-level-NA-S9] .badge")
     badge.wait_for()
-    assert badge.inner_text().strip() == f"○ not assessed ({stretch})" or \
-        badge.inner_text().strip() == f"not assessed ({stretch})"
+    assert (
+        badge.inner_text().strip() == f"○ not assessed ({stretch})"
+        or badge.inner_text().strip() == f"not assessed ({stretch})"
+    )
     _grey(page, badge)
     # the sections table and the checks table never say OK for this job's sections
     assert page.locator("#sections-summary .lvl-ok").count() == 0
@@ -57,10 +62,13 @@ def test_result_page_says_not_assessed_never_ok(page, server, repro_job, artifac
     card = page.inner_text("[data-testid=card-worst-level]")
     assert "not assessed" in card and "OK" not in card
     # the envelope plot's section bands say "not assessed" with the stretch, in grey
-    page.wait_for_function("(() => { const d = document.getElementById('envelope-plot');"
-                           " return d && d.data && d.data.length > 0; })()")
+    page.wait_for_function(
+        "(() => { const d = document.getElementById('envelope-plot');"
+        " return d && d.data && d.data.length > 0; })()"
+    )
     bands = page.evaluate(
-        "document.getElementById('envelope-plot').layout.annotations.map(a => a.text)")
+        "document.getElementById('envelope-plot').layout.annotations.map(a => a.text)"
+    )
     s9_band = next(t for t in bands if "NA-S9" in t)
     assert f"not assessed ({stretch})" in s9_band and "OK" not in " ".join(bands)
     page.locator("#envelope-plot").scroll_into_view_if_needed()

@@ -30,8 +30,13 @@ WEAK_SCENARIO = {
     "track_length_m": 100,
     "sections": [
         {"id": "S1", "label": "approach", "start_m": 32, "end_m": 45},
-        {"id": "S2", "label": "soft spot", "start_m": 45, "end_m": 60,
-         "track": {"ballast": {"stiffness_N_per_m": float(SOFT_BALLAST_N_PER_M)}}},
+        {
+            "id": "S2",
+            "label": "soft spot",
+            "start_m": 45,
+            "end_m": 60,
+            "track": {"ballast": {"stiffness_N_per_m": float(SOFT_BALLAST_N_PER_M)}},
+        },
     ],
     "speed_kmh": 60,
     "duration_s": 3.1,
@@ -45,8 +50,11 @@ def ensure_weak_job(server) -> int:
     if alerts:
         return alerts[0]["job_id"]
     job = server.api.post("/jobs", json={"scenario": WEAK_SCENARIO, "label": "api weak"}).json()
-    wait_for("the weak job", lambda: server.api.get(f"/jobs/{job['id']}").json()["status"]
-             in ("succeeded", "failed"), timeout=120)
+    wait_for(
+        "the weak job",
+        lambda: server.api.get(f"/jobs/{job['id']}").json()["status"] in ("succeeded", "failed"),
+        timeout=120,
+    )
     assert server.api.get(f"/jobs/{job['id']}").json()["status"] == "succeeded"
     return job["id"]
 
@@ -100,8 +108,10 @@ def test_scenario_form_to_result(page, server, artifacts):
     page.fill("[data-testid=section-1-label]", "soft spot")
     page.fill("[data-testid=section-1-start_m]", "45")
     page.fill("[data-testid=section-1-end_m]", "60")
-    assert page.locator("[data-testid=section-1-override-0-param]").input_value() == \
-        "ballast.stiffness_N_per_m"
+    assert (
+        page.locator("[data-testid=section-1-override-0-param]").input_value()
+        == "ballast.stiffness_N_per_m"
+    )
     page.fill("[data-testid=section-1-override-0-value]", SOFT_BALLAST_N_PER_M)
 
     # a local defect: a 1 mm dipped joint inside the weak section
@@ -130,7 +140,8 @@ def test_scenario_form_to_result(page, server, artifacts):
     # fixed: valid, with the cost estimate
     page.fill("[data-testid=in-duration]", "3.1")
     page.wait_for_function(
-        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')")
+        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
+    )
     assert page.locator("[data-testid=error-duration_s]").count() == 0
     assert int(page.inner_text("[data-testid=cost-steps]")) == 31000
     assert int(page.inner_text("[data-testid=cost-dofs]")) > 100
@@ -138,10 +149,15 @@ def test_scenario_form_to_result(page, server, artifacts):
     sent = json.loads(page.inner_text("#scenario-preview"))
     assert sent["sections"][1]["track"]["ballast"]["stiffness_N_per_m"] == 1.5e6
     assert sent["vehicle"] == "manchester-coach" and sent["duration_s"] == 3.1
-    assert sent["defects"] == [{"type": "rail_dip", "position_m": 50, "length_m": 1,
-                                "depth_mm": 1, "shape": "cosine"}]
-    assert sent["irregularity"] == {"spectrum": "german-low", "seed": 7,
-                                    "min_wavelength_m": 1, "max_wavelength_m": 30}
+    assert sent["defects"] == [
+        {"type": "rail_dip", "position_m": 50, "length_m": 1, "depth_mm": 1, "shape": "cosine"}
+    ]
+    assert sent["irregularity"] == {
+        "spectrum": "german-low",
+        "seed": 7,
+        "min_wavelength_m": 1,
+        "max_wavelength_m": 30,
+    }
 
     # submit and watch the progress bar move
     page.click("[data-testid=submit-job]")
@@ -168,7 +184,8 @@ def test_scenario_form_to_result(page, server, artifacts):
     page.wait_for_selector("[data-testid=summary-cards]")
     page.wait_for_function(
         "['force-plot', 'envelope-plot', 'channel-plot'].every(id => {"
-        " const d = document.getElementById(id); return d && d.data && d.data.length > 0; })")
+        " const d = document.getElementById(id); return d && d.data && d.data.length > 0; })"
+    )
     force = plot_traces(page, "force-plot")
     wheels = [t for t in force if not t["limit"]]
     assert len(wheels) == 4, force  # the coach has four wheels (per rail)
@@ -181,13 +198,17 @@ def test_scenario_form_to_result(page, server, artifacts):
     n_bands = page.evaluate("document.getElementById('envelope-plot').layout.shapes.length")
     assert n_bands >= 2
     band_text = page.evaluate(
-        "document.getElementById('envelope-plot').layout.annotations.map(a => a.text).join(' ')")
-    assert "S2" in band_text and ("Immediate" in band_text or "Intervention" in band_text
-                                  or "Alert" in band_text)
+        "document.getElementById('envelope-plot').layout.annotations.map(a => a.text).join(' ')"
+    )
+    assert "S2" in band_text and (
+        "Immediate" in band_text or "Intervention" in band_text or "Alert" in band_text
+    )
 
     # the dip is drawn on the track axis
-    page.wait_for_function("(() => { const d = document.getElementById('track-plot');"
-                           " return d && d.data && d.data.length > 0; })()")
+    page.wait_for_function(
+        "(() => { const d = document.getElementById('track-plot');"
+        " return d && d.data && d.data.length > 0; })()"
+    )
     track = plot_traces(page, "track-plot")
     assert any("rail dip" in t["name"] for t in track)
     irr = [t for t in track if "irregularity" in t["name"]]
@@ -201,8 +222,11 @@ def test_scenario_form_to_result(page, server, artifacts):
     assert flagged.count() >= 1
     worst = page.locator("[data-testid=card-worst-level] .badge")
     assert worst.get_attribute("data-level") in LEVELS
-    assert page.locator("[data-testid=export-csv]").get_attribute("href").endswith(
-        f"/jobs/{job_id}/export.csv")
+    assert (
+        page.locator("[data-testid=export-csv]")
+        .get_attribute("href")
+        .endswith(f"/jobs/{job_id}/export.csv")
+    )
 
     # channel picker: add a channel, the plot gains a trace
     before = len(plot_traces(page, "channel-plot"))
@@ -226,8 +250,11 @@ def test_alerts_acknowledge_and_section_history(page, server, artifacts):
     level = row.get_attribute("data-level")
     assert level in LEVELS
     badge = row.locator("[data-testid=section-level-S2] .badge")
-    assert badge.inner_text().strip() in ("Alert (AL)", "Intervention (IL)",
-                                          "Immediate action (IAL)")  # text, not colour alone
+    assert badge.inner_text().strip() in (
+        "Alert (AL)",
+        "Intervention (IL)",
+        "Immediate action (IAL)",
+    )  # text, not colour alone
     assert page.locator(f"[data-testid=section-row-S1][data-scope='job:{job_id}:S1']").count() == 1
 
     page.wait_for_selector("#alerts-table")
@@ -239,12 +266,12 @@ def test_alerts_acknowledge_and_section_history(page, server, artifacts):
     # user, from the token: no name field), Enter submits
     page.focus(f"[data-testid=alert-ack-{alert_id}]")
     page.keyboard.press("Enter")
-    page.wait_for_function(
-        f"document.activeElement.dataset.testid === 'ack-comment-{alert_id}'")
+    page.wait_for_function(f"document.activeElement.dataset.testid === 'ack-comment-{alert_id}'")
     assert page.locator(f"[data-testid=ack-by-{alert_id}]").count() == 0
     page.keyboard.type("tamping booked for next week")
-    assert page.input_value(f"[data-testid=ack-comment-{alert_id}]") == \
-        "tamping booked for next week"
+    assert (
+        page.input_value(f"[data-testid=ack-comment-{alert_id}]") == "tamping booked for next week"
+    )
     page.keyboard.press("Enter")
     page.wait_for_selector(f"[data-testid=alert-row-{alert_id}][data-status=acknowledged]")
 
@@ -262,7 +289,8 @@ def test_alerts_acknowledge_and_section_history(page, server, artifacts):
     page.select_option("[data-testid=filter-alert-status]", "acknowledged")
     page.wait_for_function(
         "[...document.querySelectorAll('#alerts-table tbody tr[data-status]')]"
-        ".every(r => r.dataset.status === 'acknowledged')")
+        ".every(r => r.dataset.status === 'acknowledged')"
+    )
 
     # the section page: every quantity across jobs against its limits
     page.goto(server.url + "/#/sections/S2")
@@ -270,10 +298,12 @@ def test_alerts_acknowledge_and_section_history(page, server, artifacts):
     page.wait_for_function(
         "(() => { const d = document.querySelector("
         "'[data-testid=section-plot-rail_deflection_mm]');"
-        " return d && d.data && d.data.length >= 2; })()")
+        " return d && d.data && d.data.length >= 2; })()"
+    )
     traces = page.evaluate(
         "document.querySelector('[data-testid=section-plot-rail_deflection_mm]').data"
-        ".map(t => t.name)")
+        ".map(t => t.name)"
+    )
     assert "value" in traces and any("limit" in t for t in traces)
     # resolve one alert from the section page
     open_here = page.locator("#section-alerts tr[data-status=open]")
@@ -308,7 +338,8 @@ def test_jobs_list_rerun_and_json(page, server, artifacts, tmp_path):
     assert page.input_value("[data-testid=section-1-id]") == "S2"
     assert float(page.input_value("[data-testid=section-1-override-0-value]")) == 1.5e6
     page.wait_for_function(
-        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')")
+        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
+    )
 
     # save the scenario as JSON, change it, load the file back
     with page.expect_download() as dl:
@@ -318,12 +349,12 @@ def test_jobs_list_rerun_and_json(page, server, artifacts, tmp_path):
     data = json.loads(saved.read_text())
     assert data["track_length_m"] == 100 and data["sections"][1]["id"] == "S2"
     data["track_length_m"] = 45
-    data["defects"] = [{"type": "rail_dip", "position_m": 20, "length_m": 1.0, "depth_mm": 1.0,
-                        "shape": "cosine"}]
+    data["defects"] = [
+        {"type": "rail_dip", "position_m": 20, "length_m": 1.0, "depth_mm": 1.0, "shape": "cosine"}
+    ]
     saved.write_text(json.dumps(data))
     page.set_input_files("[data-testid=load-json]", str(saved))
-    page.wait_for_function(
-        "document.querySelector('[data-testid=in-track-length]').value === '45'")
+    page.wait_for_function("document.querySelector('[data-testid=in-track-length]').value === '45'")
     assert page.input_value("[data-testid=defect-0-position_m]") == "20"
     assert page.input_value("[data-testid=defect-0-type]") == "rail_dip"
 
@@ -364,16 +395,21 @@ def test_limit_sets_view_create_edit(page, server, artifacts):
     # the new set is offered in the scenario form
     page.goto(server.url + "/#/new")
     page.wait_for_selector("[data-testid=in-limit-set]")
-    options = page.eval_on_selector_all("[data-testid=in-limit-set] option",
-                                        "os => os.map(o => o.value)")
+    options = page.eval_on_selector_all(
+        "[data-testid=in-limit-set] option", "os => os.map(o => o.value)"
+    )
     assert "strict-soft-spots" in options and "default" in options
 
 
 def test_jobs_list_progress_cancel_delete(page, server, artifacts):
     # long enough to be still running when the cancel arrives, also on a loaded machine (a
     # 4 s run once finished first): 10 s at 60 km/h is 167 m of travel; it is cancelled
-    long_job = {**WEAK_SCENARIO, "duration_s": 10.0, "track_length_m": 260,
-                "sections": [{"id": "L1", "label": "long run", "start_m": 0, "end_m": 260}]}
+    long_job = {
+        **WEAK_SCENARIO,
+        "duration_s": 10.0,
+        "track_length_m": 260,
+        "sections": [{"id": "L1", "label": "long run", "start_m": 0, "end_m": 260}],
+    }
     job = server.api.post("/jobs", json={"scenario": long_job, "label": "long run"}).json()
     jid = job["id"]
     page.on("dialog", lambda d: d.accept())
@@ -403,9 +439,14 @@ def test_jobs_list_progress_cancel_delete(page, server, artifacts):
 
 def test_error_state_and_retry(page, server):
     """The service answering 503 for the presets: an error with a retry, not a blank page."""
-    page.route("**/api/v1/presets", lambda route: route.fulfill(
-        status=503, content_type="application/json",
-        body=json.dumps({"detail": [{"loc": [], "msg": "solver unavailable", "type": "x"}]})))
+    page.route(
+        "**/api/v1/presets",
+        lambda route: route.fulfill(
+            status=503,
+            content_type="application/json",
+            body=json.dumps({"detail": [{"loc": [], "msg": "solver unavailable", "type": "x"}]}),
+        ),
+    )
     page.goto(server.url + "/#/new")
     box = page.locator("[data-testid=error]")
     box.wait_for()

@@ -37,7 +37,9 @@ def wait_drawn(page, div_id: str, at_least: int = 1) -> int:
 def svg_text(page, div_id: str, cls: str) -> str:
     return page.evaluate(
         "([id, cls]) => [...document.querySelectorAll(`#${id} .${cls}`)]"
-        ".map(n => n.textContent).join(' ')", [div_id, cls])
+        ".map(n => n.textContent).join(' ')",
+        [div_id, cls],
+    )
 
 
 def open_result(page, server, job_id: int) -> None:
@@ -67,14 +69,17 @@ def test_plots_stay_drawn_after_every_control_change(page, server, artifacts):
     assert wait_drawn(page, "force-plot", n_force) == n_force
     assert "time" in svg_text(page, "force-plot", "xtitle")
 
-    options = page.eval_on_selector_all("[data-testid=envelope-quantity] option",
-                                        "os => os.map(o => o.value)")
+    options = page.eval_on_selector_all(
+        "[data-testid=envelope-quantity] option", "os => os.map(o => o.value)"
+    )
     assert len(options) >= 3, options
     for q in options:
         page.select_option("[data-testid=envelope-quantity]", q)
         page.wait_for_function(
             "(q) => (document.getElementById('envelope-plot').data || [])[0]?.y"
-            " && document.querySelector('#envelope-plot .ytitle')", arg=q)
+            " && document.querySelector('#envelope-plot .ytitle')",
+            arg=q,
+        )
         wait_drawn(page, "envelope-plot", 1)
     page.locator("#envelope-plot").scroll_into_view_if_needed()
     page.screenshot(path=str(artifacts / "defects-envelope-after-changes.png"))
@@ -103,18 +108,21 @@ def test_position_axis_puts_each_wheel_at_its_own_chainage(page, server):
         .filter(t => !(t.meta && t.meta.limit)).map(t => ({name: t.name, x0: t.x[0]}))""")
     assert [g["name"] for g in got] == ["wheel 1", "wheel 2", "wheel 3", "wheel 4"]
     # the same time stamp for every wheel: positions differ by the wheel offsets
-    names = ",".join(["leading_wheel_position_m"] + [f"wheel_rail_force_kN.wheel_{k}"
-                                                     for k in range(1, 5)])
-    hist = server.api.get(f"/jobs/{job_id}/histories",
-                          params={"channels": names, "max_points": 20000}).json()
+    names = ",".join(
+        ["leading_wheel_position_m"] + [f"wheel_rail_force_kN.wheel_{k}" for k in range(1, 5)]
+    )
+    hist = server.api.get(
+        f"/jobs/{job_id}/histories", params={"channels": names, "max_points": 20000}
+    ).json()
     by = {c["name"]: c for c in hist["items"]}
     lead_x0 = by["leading_wheel_position_m"]["values"][0]
     own = [c for c in hist["available_channels"] if c.startswith("wheel_position_m.")]
     for k, g in enumerate(got, start=1):
         if own:
-            wp = server.api.get(f"/jobs/{job_id}/histories",
-                                params={"channels": f"wheel_position_m.wheel_{k}",
-                                        "max_points": 20000}).json()["items"][0]
+            wp = server.api.get(
+                f"/jobs/{job_id}/histories",
+                params={"channels": f"wheel_position_m.wheel_{k}", "max_points": 20000},
+            ).json()["items"][0]
             expected = wp["values"][0]
         else:
             expected = lead_x0 - offsets[k - 1]
@@ -145,8 +153,11 @@ def test_api_docs_render_with_the_network_blocked(browser, server, artifacts):
         assert ops.count() >= 15
         paths = " ".join(ops.all_inner_texts())
         assert "/api/v1/jobs" in paths and "/api/v1/health" in paths
-        assert page.locator(".swagger-ui .info .title").inner_text().startswith(
-            "trackvib simulation service")
+        assert (
+            page.locator(".swagger-ui .info .title")
+            .inner_text()
+            .startswith("trackvib simulation service")
+        )
         page.screenshot(path=str(artifacts / "docs-offline.png"))
     finally:
         context.close()
@@ -156,8 +167,12 @@ def test_api_docs_render_with_the_network_blocked(browser, server, artifacts):
 
 # ---------------------------------------------------------------- 3. narrow screens
 def boxes_overlap(a: dict, b: dict) -> bool:
-    return (a["x"] < b["x"] + b["width"] - 0.5 and b["x"] < a["x"] + a["width"] - 0.5
-            and a["y"] < b["y"] + b["height"] - 0.5 and b["y"] < a["y"] + a["height"] - 0.5)
+    return (
+        a["x"] < b["x"] + b["width"] - 0.5
+        and b["x"] < a["x"] + a["width"] - 0.5
+        and a["y"] < b["y"] + b["height"] - 0.5
+        and b["y"] < a["y"] + a["height"] - 0.5
+    )
 
 
 def test_narrow_screen_nothing_wider_than_390px(browser, server, artifacts):
@@ -168,11 +183,13 @@ def test_narrow_screen_nothing_wider_than_390px(browser, server, artifacts):
         login(page, server)
         page.wait_for_timeout(300)
         page.screenshot(path=str(artifacts / "narrow-after-login.png"))
-        for route, ready in ((f"#/jobs/{job_id}", "[data-testid=summary-cards]"),
-                             ("#/jobs", f"[data-testid=job-row-{job_id}]"),
-                             ("#/new", "[data-testid=in-vehicle-preset]"),
-                             ("#/alerts", "#alerts-table"),
-                             ("#/limits", "[data-testid=limits-table]")):
+        for route, ready in (
+            (f"#/jobs/{job_id}", "[data-testid=summary-cards]"),
+            ("#/jobs", f"[data-testid=job-row-{job_id}]"),
+            ("#/new", "[data-testid=in-vehicle-preset]"),
+            ("#/alerts", "#alerts-table"),
+            ("#/limits", "[data-testid=limits-table]"),
+        ):
             page.goto(f"{server.url}/{route}")
             page.wait_for_selector(ready)
             page.wait_for_timeout(300)
@@ -182,8 +199,11 @@ def test_narrow_screen_nothing_wider_than_390px(browser, server, artifacts):
             wide = page.evaluate("""() => [...document.querySelectorAll('body *')]
                 .filter(n => n.getBoundingClientRect().right > 390.5 && !n.closest('.table-wrap'))
                 .slice(0, 8).map(n => `${n.tagName}.${n.className}`)""")
-            assert widths["doc"] <= 390 and widths["top"] <= 390 and widths["topbox"] <= 390, \
-                (route, widths, wide)
+            assert widths["doc"] <= 390 and widths["top"] <= 390 and widths["topbox"] <= 390, (
+                route,
+                widths,
+                wide,
+            )
             name = route.strip("#/").split("/")[0] or "home"
             page.screenshot(path=str(artifacts / f"narrow-{name}.png"))
         # the job details block: no two of its terms / values overlap, all on the screen
@@ -196,7 +216,7 @@ def test_narrow_screen_nothing_wider_than_390px(browser, server, artifacts):
         assert len(boxes) >= 8
         for i, a in enumerate(boxes):
             assert a["x"] >= 0 and a["x"] + a["width"] <= 390, a
-            for b in boxes[i + 1:]:
+            for b in boxes[i + 1 :]:
                 assert not boxes_overlap(a, b), (a, b)
         shot(page, artifacts / "narrow-job.png")
     finally:
@@ -213,7 +233,8 @@ def wait_valid(page) -> None:
     """The form validates 350 ms after the last change: wait for that answer, not an older one."""
     page.wait_for_timeout(500)
     page.wait_for_function(
-        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')")
+        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
+    )
 
 
 def fixed_duration_form(page, server) -> None:
@@ -259,9 +280,11 @@ def test_number_entry_comma_text_and_plausibility(page, server, artifacts):
     page.click("[data-testid=add-defect]")
     page.fill("[data-testid=defect-1-length_mm]", "120")
     wait_valid(page)
-    for tid, words in (("warning-defects-0-depth_mm", "5 mm"),
-                       ("warning-speed_kmh", "250 km/h"),
-                       ("warning-defects-1-length_mm", "100 mm")):
+    for tid, words in (
+        ("warning-defects-0-depth_mm", "5 mm"),
+        ("warning-speed_kmh", "250 km/h"),
+        ("warning-defects-1-length_mm", "100 mm"),
+    ):
         w = page.locator(f"[data-testid={tid}]")
         w.wait_for(state="visible")
         assert words in w.inner_text(), (tid, w.inner_text())
@@ -323,21 +346,31 @@ def test_default_duration_runs_until_the_train_has_crossed(page, server, artifac
 def test_ad_hoc_sections_with_one_id_stay_apart_newest_first(page, server):
     """Two ad-hoc jobs with a section "NF" each: two groups, never merged (issue 11); the bare
     section link opens the newest job's, ?job= the older one's."""
-    scenario = {**WEAK_SCENARIO, "duration_s": 0.3,
-                "sections": [{"id": "NF", "label": "order", "start_m": 0, "end_m": 60}]}
+    scenario = {
+        **WEAK_SCENARIO,
+        "duration_s": 0.3,
+        "sections": [{"id": "NF", "label": "order", "start_m": 0, "end_m": 60}],
+    }
     ids = []
     for label in ("older", "newer"):
         job = server.api.post("/jobs", json={"scenario": scenario, "label": label}).json()
-        wait_for(f"job {label}", lambda j=job: server.api.get(f"/jobs/{j['id']}").json()["status"]
-                 in ("succeeded", "failed"), timeout=120)
+        wait_for(
+            f"job {label}",
+            lambda j=job: (
+                server.api.get(f"/jobs/{j['id']}").json()["status"] in ("succeeded", "failed")
+            ),
+            timeout=120,
+        )
         ids.append(job["id"])
     for url, want in (("/#/sections/NF", ids[1]), (f"/#/sections/NF?job={ids[0]}", ids[0])):
         page.goto(server.url + url)
         page.wait_for_selector("#section-checks tbody tr")
-        jobs = page.eval_on_selector_all("#section-checks tbody tr",
-                                         "rs => rs.map(r => Number(r.dataset.job))")
-        created = page.eval_on_selector_all("#section-checks tbody tr",
-                                            "rs => rs.map(r => r.dataset.created)")
+        jobs = page.eval_on_selector_all(
+            "#section-checks tbody tr", "rs => rs.map(r => Number(r.dataset.job))"
+        )
+        created = page.eval_on_selector_all(
+            "#section-checks tbody tr", "rs => rs.map(r => r.dataset.created)"
+        )
         assert set(jobs) == {want}, (url, jobs)
         assert created == sorted(created, reverse=True)
         first = page.locator("#section-checks tbody tr").first.inner_text()
@@ -349,11 +382,22 @@ def test_limit_set_errors_on_their_fields_and_no_stale_saved(page, server, artif
     server.api.delete("/limit-sets/toast-check")
     # every quantity of the default set (a set that drops one needs allow_missing, issue 10)
     quantities = server.api.get("/limit-sets/default").json()["quantities"]
-    quantities.update({
-        "rail_deflection_mm": {"mode": "fixed", "alert": 1.0, "intervention": 2.0,
-                               "immediate_action": 3.0},
-        "sleeper_displacement_mm": {"mode": "fixed", "alert": 1.0, "intervention": 2.0,
-                                    "immediate_action": 3.0}})
+    quantities.update(
+        {
+            "rail_deflection_mm": {
+                "mode": "fixed",
+                "alert": 1.0,
+                "intervention": 2.0,
+                "immediate_action": 3.0,
+            },
+            "sleeper_displacement_mm": {
+                "mode": "fixed",
+                "alert": 1.0,
+                "intervention": 2.0,
+                "immediate_action": 3.0,
+            },
+        }
+    )
     body = {"name": "toast-check", "quantities": quantities}
     assert server.api.post("/limit-sets", json=body).status_code in (200, 201)
     page.goto(server.url + "/#/limits/toast-check")
@@ -369,8 +413,7 @@ def test_limit_set_errors_on_their_fields_and_no_stale_saved(page, server, artif
     page.fill("[data-testid=ls-sleeper_displacement_mm-alert]", "one")
     page.click("[data-testid=ls-save]")
     e1 = page.locator("[data-testid=ls-error-quantities-rail_deflection_mm-intervention]")
-    e2 = page.locator(
-        "[data-testid=ls-error-quantities-sleeper_displacement_mm-immediate_action]")
+    e2 = page.locator("[data-testid=ls-error-quantities-sleeper_displacement_mm-immediate_action]")
     e3 = page.locator("[data-testid=ls-error-quantities-sleeper_displacement_mm-alert]")
     for e in (e1, e2, e3):
         e.wait_for(state="visible")
@@ -404,8 +447,13 @@ def test_health_bar_follows_a_running_job(page, server, artifacts):
     """While a job runs the top bar polls every second (it polled every 10 s before, and said
     "0 running" for the first seconds of a job)."""
     # 200,000 steps: long enough to be still running after the checks below, then cancelled
-    long_job = {**WEAK_SCENARIO, "duration_s": 4.0, "time_step_s": 2e-5, "track_length_m": 120,
-                "sections": [{"id": "H1", "start_m": 0, "end_m": 120}]}
+    long_job = {
+        **WEAK_SCENARIO,
+        "duration_s": 4.0,
+        "time_step_s": 2e-5,
+        "track_length_m": 120,
+        "sections": [{"id": "H1", "start_m": 0, "end_m": 120}],
+    }
     job = server.api.post("/jobs", json={"scenario": long_job, "label": "health"}).json()
     page.goto(f"{server.url}/#/jobs/{job['id']}")
     page.wait_for_function(f"/[1-9] (running|queued)/.test({HEALTH_TEXT})", timeout=5_000)
@@ -422,8 +470,14 @@ def test_health_bar_follows_a_running_job(page, server, artifacts):
     assert updates >= 2, f"the health bar was updated {updates} times in 3 s of a running job"
     shot(page, artifacts / "health-running.png")
     server.api.post(f"/jobs/{job['id']}/cancel")
-    wait_for("the health job to stop", lambda: server.api.get(f"/jobs/{job['id']}").json()[
-        "status"] in ("succeeded", "failed", "cancelled"), timeout=60)
+    wait_for(
+        "the health job to stop",
+        lambda: (
+            server.api.get(f"/jobs/{job['id']}").json()["status"]
+            in ("succeeded", "failed", "cancelled")
+        ),
+        timeout=60,
+    )
     page.wait_for_function(f"{HEALTH_TEXT}.includes('0 running, 0 queued')", timeout=5_000)
 
 
@@ -451,19 +505,29 @@ def test_exports_envelopes_and_checks_csv(page, server, tmp_path):
 
     rows = list(csv.DictReader(io.StringIO(download_text(page, "export-checks-csv", tmp_path))))
     checks = server.api.get(f"/jobs/{job_id}/result").json()["checks"]
-    assert list(rows[0].keys()) == ["section", "quantity", "unit", "value", "limit_alert",
-                                    "limit_intervention", "limit_immediate_action", "level",
-                                    "assessed"]
+    assert list(rows[0].keys()) == [
+        "section",
+        "quantity",
+        "unit",
+        "value",
+        "limit_alert",
+        "limit_intervention",
+        "limit_immediate_action",
+        "level",
+        "assessed",
+    ]
     assert len(rows) == len(checks)
     for r, c in zip(rows, checks, strict=True):
         assert r["section"] == c["section_id"] and r["quantity"] == c["quantity"]
         assert float(r["value"]) == pytest.approx(c["value"])
         # `assessed` comes from the service's check rows (issue 8 section 1)
         assert r["assessed"] == str(c["assessed"]).lower(), (r, c)
-        assert r["level"] == ("not assessed" if c["assessed"] is False
-                              else (c["level"] or "ok"))
-    assert any(re.fullmatch(r"alert|intervention|immediate_action", r["level"])
-               for r in rows if r["section"] == "S2")
+        assert r["level"] == ("not assessed" if c["assessed"] is False else (c["level"] or "ok"))
+    assert any(
+        re.fullmatch(r"alert|intervention|immediate_action", r["level"])
+        for r in rows
+        if r["section"] == "S2"
+    )
 
 
 # ---------------------------------------------------------------- issue 9: lists from the API
@@ -506,5 +570,6 @@ def test_defect_form_is_generated_from_the_defect_types_schema(page, server, art
     page.goto(server.url + "/#/limits")
     page.wait_for_selector("#limits-table")
     rows = page.eval_on_selector_all(
-        "#limits-table tbody tr", "rs => rs.map(r => r.dataset.testid)")
+        "#limits-table tbody tr", "rs => rs.map(r => r.dataset.testid)"
+    )
     assert rows == [f"ls-row-{n}" for n in names]

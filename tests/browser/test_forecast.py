@@ -28,14 +28,20 @@ SHOTS = Path("/tmp/shots")
 
 def _recording(on: str, amplitude_mm: float) -> dict:
     x = np.arange(0.0, 300.0 + 1e-9, 0.25)
-    return {"name": f"run {on}", "recorded_on": on, "chainage_m": x.tolist(),
-            "longitudinal_level_mm": (amplitude_mm * np.sin(2 * np.pi * x / 12.0)).tolist()}
+    return {
+        "name": f"run {on}",
+        "recorded_on": on,
+        "chainage_m": x.tolist(),
+        "longitudinal_level_mm": (amplitude_mm * np.sin(2 * np.pi * x / 12.0)).tolist(),
+    }
 
 
 def _study(server) -> dict:
     api = server.api
-    r = api.post("/lines", json={"id": LINE_ID, "name": "forecast line", "track": TRACK,
-                                 "sections": SECTIONS})
+    r = api.post(
+        "/lines",
+        json={"id": LINE_ID, "name": "forecast line", "track": TRACK, "sections": SECTIONS},
+    )
     assert r.status_code == 201, r.text
     for on, amp in (("2025-03-01", 2.3), ("2026-03-01", 2.83)):
         assert api.post(f"/lines/{LINE_ID}/recordings", json=_recording(on, amp)).status_code == 201
@@ -93,7 +99,8 @@ def test_forecast_from_the_form_then_the_plan_in_order(page, server, artifacts):
     assert fc["traffic"] == [{"run": 0, "trains_per_day": 60, "axles_per_train": 32}]
     # the curves: mean and max per section, the SD with the limit lines, the strip chart
     page.wait_for_function(
-        "() => document.querySelectorAll('#forecast-settlement path.js-line').length >= 4")
+        "() => document.querySelectorAll('#forecast-settlement path.js-line').length >= 4"
+    )
     assert _paths(page, "forecast-settlement") >= 4
     limits = {k: v for k, v in fc["limits"].items() if k != "quantity" and v is not None}
     assert _paths(page, "forecast-sd") >= 2 + len(fc["measured"]) + len(limits)
@@ -104,16 +111,21 @@ def test_forecast_from_the_form_then_the_plan_in_order(page, server, artifacts):
     page.wait_for_selector("[data-testid=measured-row-S]")
     # the slider redraws the settlement along the chainage
     page.wait_for_function(
-        "() => document.querySelectorAll('#forecast-strip path.js-line').length >= 1")
+        "() => document.querySelectorAll('#forecast-strip path.js-line').length >= 1"
+    )
     last = page.inner_text("[data-testid=forecast-slider-year]")
     assert last.startswith("20")
-    page.eval_on_selector("[data-testid=forecast-slider]",
-                          "s => { s.value = '3'; s.dispatchEvent(new Event('input')); }")
+    page.eval_on_selector(
+        "[data-testid=forecast-slider]",
+        "s => { s.value = '3'; s.dispatchEvent(new Event('input')); }",
+    )
     page.wait_for_function(
         "() => document.querySelector('[data-testid=forecast-slider-year]').textContent"
-        ".startsWith('3 ')")
+        ".startsWith('3 ')"
+    )
     trace_max = page.evaluate(
-        "() => Math.max(...document.getElementById('forecast-strip').data[0].y)")
+        "() => Math.max(...document.getElementById('forecast-strip').data[0].y)"
+    )
     prof = server.api.get(f"/forecasts/{fid}/profiles").json()
     assert trace_max == pytest.approx(max(prof["settlement_mm"][3]), rel=1e-6)
     shot(page, SHOTS / "forecast-page.png", full_page=True)
@@ -123,13 +135,15 @@ def test_forecast_from_the_form_then_the_plan_in_order(page, server, artifacts):
     page.click("[data-testid=forecast-plan-link]")
     page.wait_for_selector("[data-testid=plan-table]")
     plan = server.api.get(f"/lines/{LINE_ID}/plan").json()["items"]
-    rows = page.eval_on_selector_all("[data-testid=plan-row]",
-                                     "rs => rs.map(r => r.dataset.section)")
+    rows = page.eval_on_selector_all(
+        "[data-testid=plan-row]", "rs => rs.map(r => r.dataset.section)"
+    )
     assert rows == [i["section_id"] for i in plan] and set(rows) == {"S", "W"}
     dates = [i["intervention_date"] for i in plan]
     assert dates[0] is not None  # the soft clay brings one section to intervention
     assert [(d is None, d or "") for d in dates] == sorted((d is None, d or "") for d in dates)
     page.wait_for_function(
-        "() => document.querySelectorAll('#plan-timeline .shapelayer path').length >= 3")
+        "() => document.querySelectorAll('#plan-timeline .shapelayer path').length >= 3"
+    )
     shot(page, SHOTS / "plan-page.png", full_page=True)
     shot(page, artifacts / "plan-page.png", full_page=True)

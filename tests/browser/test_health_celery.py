@@ -10,16 +10,19 @@ from .conftest import Server, _tab
 HEALTH_TEXT = "document.querySelector('[data-testid=health]').textContent"
 
 
-def test_health_bar_shows_celery_broker_and_workers(browser, redis_server, postgres_server,
-                                                    tmp_path):
+def test_health_bar_shows_celery_broker_and_workers(
+    browser, redis_server, postgres_server, tmp_path
+):
     srv = Server(tmp_path)
     broker = redis_server.database_url(0)
     redis_server.flush(broker)
-    srv.env.update({
-        "TRACKVIB_QUEUE": "celery",
-        "TRACKVIB_BROKER_URL": broker,
-        "TRACKVIB_DATABASE_URL": postgres_server.create_database("ui"),
-    })
+    srv.env.update(
+        {
+            "TRACKVIB_QUEUE": "celery",
+            "TRACKVIB_BROKER_URL": broker,
+            "TRACKVIB_DATABASE_URL": postgres_server.create_database("ui"),
+        }
+    )
     workers = CeleryWorkers(srv.env, tmp_path, n=2).start()
     context, page = _tab(browser)
     try:

@@ -21,14 +21,24 @@ pytestmark = pytest.mark.browser
 KM_M = re.compile(r"^-?\d+\+\d{3}(\.\d+)?$")
 SECTIONS = [
     {"id": "A", "label": "approach", "start_m": 0, "end_m": 600},
-    {"id": "B", "label": "soft", "start_m": 600, "end_m": 1000,
-     "track": {"ballast": {"stiffness_N_per_m": 5e7}}},
+    {
+        "id": "B",
+        "label": "soft",
+        "start_m": 600,
+        "end_m": 1000,
+        "track": {"ballast": {"stiffness_N_per_m": 5e7}},
+    },
 ]
 
 
 def line_body(line_id: str) -> dict:
-    return {"id": line_id, "name": f"Browser line {line_id}", "description": "browser test",
-            "track": "zhai-2004", "sections": SECTIONS}
+    return {
+        "id": line_id,
+        "name": f"Browser line {line_id}",
+        "description": "browser test",
+        "track": "zhai-2004",
+        "sections": SECTIONS,
+    }
 
 
 def ensure_line(server, line_id: str) -> dict:
@@ -44,8 +54,10 @@ def recording_samples(length_m: float = 1000.0, step_m: float = 0.25) -> tuple[l
     """A 10 m sine of 1.5 mm (inside the D1 band, 3-25 m) plus a 14 mm dip of 4 m at 800 m."""
     n = round(length_m / step_m) + 1
     x = [i * step_m for i in range(n)]
-    z = [1.5 * math.sin(2 * math.pi * xi / 10.0)
-         - 14.0 * math.exp(-(((xi - 800.0) / 2.0) ** 2)) for xi in x]
+    z = [
+        1.5 * math.sin(2 * math.pi * xi / 10.0) - 14.0 * math.exp(-(((xi - 800.0) / 2.0) ** 2))
+        for xi in x
+    ]
     return x, z
 
 
@@ -60,9 +72,15 @@ def ensure_recording(server, line_id: str) -> int:
     if items:
         return items[0]["id"]
     x, z = recording_samples()
-    r = server.api.post(f"/lines/{line_id}/recordings", json={
-        "name": "api run", "recorded_on": "2026-03-01", "chainage_m": x,
-        "longitudinal_level_mm": z})
+    r = server.api.post(
+        f"/lines/{line_id}/recordings",
+        json={
+            "name": "api run",
+            "recorded_on": "2026-03-01",
+            "chainage_m": x,
+            "longitudinal_level_mm": z,
+        },
+    )
     assert r.status_code == 201, r.text
     return r.json()["id"]
 
@@ -111,7 +129,7 @@ def test_lines_list_and_new_version(page, server, artifacts):
 
 def test_create_line_in_editor_with_csv_sections(page, server, tmp_path):
     csv = tmp_path / "sections.csv"
-    csv.write_text("id,label,start_m,end_m\nP,platform,0,300\nQ,\"curve, east\",300,0+750\n")
+    csv.write_text('id,label,start_m,end_m\nP,platform,0,300\nQ,"curve, east",300,0+750\n')
     page.goto(server.url + "/#/lines?new=1")
     page.wait_for_selector("[data-testid=line-editor]")
     page.fill("[data-testid=line-id]", "BLCSV")
@@ -123,8 +141,10 @@ def test_create_line_in_editor_with_csv_sections(page, server, tmp_path):
     page.click("[data-testid=line-save]")
     page.wait_for_selector("[data-testid=line-title]:has-text('BLCSV')")
     line = server.api.get("/lines/BLCSV").json()
-    assert [(s["id"], s["start_m"], s["end_m"]) for s in line["sections"]] == \
-        [("P", 0, 300), ("Q", 300, 750)]
+    assert [(s["id"], s["start_m"], s["end_m"]) for s in line["sections"]] == [
+        ("P", 0, 300),
+        ("Q", 300, 750),
+    ]
 
 
 def test_upload_recording_and_quality(page, server, tmp_path, artifacts):
@@ -158,16 +178,22 @@ def test_upload_recording_and_quality(page, server, tmp_path, artifacts):
     # one row per 200 m window, as the service computed them, with chainage in km+m
     rows = page.locator("[data-testid=quality-table] tbody tr")
     assert rows.count() == len(rec["quality"]["sd"]) >= 4
-    assert page.inner_text("[data-testid=quality-row-0] td:first-child") == \
-        f"0+000 – 0+{int(rec['quality']['sd'][0]['to_m']):03d}"
-    levels = [page.get_attribute(f"[data-testid=quality-row-{i}]", "data-level")
-              for i in range(rows.count())]
+    assert (
+        page.inner_text("[data-testid=quality-row-0] td:first-child")
+        == f"0+000 – 0+{int(rec['quality']['sd'][0]['to_m']):03d}"
+    )
+    levels = [
+        page.get_attribute(f"[data-testid=quality-row-{i}]", "data-level")
+        for i in range(rows.count())
+    ]
     assert levels == [w["level"] or "ok" for w in rec["quality"]["sd"]]
     # the 14 mm dip at 0+800 is an isolated defect (if the limit set's alert limit is below it)
     defects = rec["quality"]["isolated_defects"]
     if defects:
-        assert any(KM_M.match(t.strip()) for t in
-                   page.locator("[data-testid=isolated-defects] td:first-child").all_inner_texts())
+        assert any(
+            KM_M.match(t.strip())
+            for t in page.locator("[data-testid=isolated-defects] td:first-child").all_inner_texts()
+        )
     assert page.get_attribute("[data-testid=upload-progress]", "data-progress") == "1"
     page.locator("[data-testid=quality-panel]").scroll_into_view_if_needed()
     page.screenshot(path="/tmp/shots/lines-quality.png", full_page=True)
@@ -199,8 +225,9 @@ def test_line_view_strip_chart_linked_zoom(page, server, artifacts):
     page.console_log.expect(404, "/api/v1/studies")
     page.goto(server.url + f"/#/lines/BL3?recording={rid}")
     page.wait_for_selector("#strip-chart .plot-container")
-    page.wait_for_function("document.querySelectorAll('#strip-chart .xaxislayer-above text')"
-                           ".length > 2")
+    page.wait_for_function(
+        "document.querySelectorAll('#strip-chart .xaxislayer-above text').length > 2"
+    )
 
     # the D1 trace is drawn: an SVG path with many points; one bar per section band
     d = page.evaluate("""() => [...document.querySelectorAll(
@@ -212,9 +239,14 @@ def test_line_view_strip_chart_linked_zoom(page, server, artifacts):
     assert "D1 level" in names and "SD per window" in names
     # the D1 strip carries ± the limits the recording was checked with
     rule = server.api.get(f"/recordings/{rid}").json()["quality"]["rules"][
-        "longitudinal_level_d1_mm"]["rule"]
-    want = sorted(v * s for lv in ("alert", "intervention", "immediate_action")
-                  if isinstance(v := rule.get(lv), int | float) for s in (1, -1))
+        "longitudinal_level_d1_mm"
+    ]["rule"]
+    want = sorted(
+        v * s
+        for lv in ("alert", "intervention", "immediate_action")
+        if isinstance(v := rule.get(lv), int | float)
+        for s in (1, -1)
+    )
     drawn = page.evaluate("""() => document.getElementById('strip-chart').data
         .filter(t => t.meta && t.meta.limit && t.yaxis === 'y2').map(t => t.y[0])""")
     assert want and sorted(drawn) == want, (drawn, rule)
@@ -301,9 +333,11 @@ def test_lines_pages_fit_a_phone(browser, server, artifacts):
     page = context.new_page()
     try:
         login(page, server)
-        for route, ready in (("#/lines", "[data-testid=line-row-BL6]"),
-                             (f"#/lines?line=BL6&recording={rid}", "[data-testid=quality-table]"),
-                             (f"#/lines/BL6?recording={rid}", "#strip-chart .plot-container")):
+        for route, ready in (
+            ("#/lines", "[data-testid=line-row-BL6]"),
+            (f"#/lines?line=BL6&recording={rid}", "[data-testid=quality-table]"),
+            (f"#/lines/BL6?recording={rid}", "#strip-chart .plot-container"),
+        ):
             page.goto(f"{server.url}/{route}")
             page.wait_for_selector(ready)
             page.wait_for_timeout(400)

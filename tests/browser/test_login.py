@@ -18,7 +18,8 @@ TOKEN_JS = "sessionStorage.getItem('trackvib.token')"
 
 
 def test_login_wrong_then_right_password_token_in_session_storage_no_cookie(
-        anon_page, server, artifacts):
+    anon_page, server, artifacts
+):
     page = anon_page
     name, password = server.users["admin"]
     # asking for a page without a token shows the login page, remembering where to go after
@@ -29,7 +30,8 @@ def test_login_wrong_then_right_password_token_in_session_storage_no_cookie(
     assert not page.locator("[data-testid=nav-jobs]").is_visible()  # no nav before logging in
     # the health bar needs no token
     page.wait_for_function(
-        "document.querySelector('[data-testid=health]').textContent.startsWith('service online')")
+        "document.querySelector('[data-testid=health]').textContent.startsWith('service online')"
+    )
     # it names the queue backend (the embedded one has no broker to report)
     bar = page.text_content("[data-testid=health]")
     assert " · embedded · " in bar and "broker" not in bar, bar
@@ -106,7 +108,8 @@ def test_viewer_sees_no_write_action_and_a_403_is_a_plain_message(anon_page, ser
     # checking with the service (POST /scenarios/validate) needs the engineer role too
     page.wait_for_function(
         "document.querySelector('[data-testid=validation-state]').textContent"
-        ".includes('needs the engineer role')")
+        ".includes('needs the engineer role')"
+    )
     shot(page, artifacts / "viewer-new.png")
 
     # the jobs list and the result: open and re-run, but no cancel or delete
@@ -119,8 +122,13 @@ def test_viewer_sees_no_write_action_and_a_403_is_a_plain_message(anon_page, ser
     # the alerts: shown, with no acknowledge or resolve button
     page.goto(server.url + "/#/alerts?section=S2")
     page.wait_for_selector("#alerts-table [data-testid^=alert-row-]")
-    assert page.locator("[data-testid^=alert-ack-]:not([data-testid^=alert-ack-note-])"
-                        ":not([data-testid^=alert-ack-form-])").count() == 0
+    assert (
+        page.locator(
+            "[data-testid^=alert-ack-]:not([data-testid^=alert-ack-note-])"
+            ":not([data-testid^=alert-ack-form-])"
+        ).count()
+        == 0
+    )
     assert page.locator("[data-testid^=alert-resolve-]").count() == 0
 
     # the limit sets: read only, no new, no save
@@ -138,7 +146,9 @@ def test_viewer_sees_no_write_action_and_a_403_is_a_plain_message(anon_page, ser
             const { api } = await import('/static/js/api.js');
             try { await api.remove(id); return 'deleted'; }
             catch (e) { return `${e.status} ${e.message}`; }
-        }""", job_id)
+        }""",
+        job_id,
+    )
     assert msg == "403 Your role (viewer) cannot do this."
     assert server.api.get(f"/jobs/{job_id}").status_code == 200
 
@@ -151,14 +161,16 @@ def test_engineer_may_submit_but_not_delete(anon_page, server):
     page.wait_for_selector("[data-testid=submit-job]")
     assert page.locator("[data-testid=submit-role-note]").count() == 0
     page.wait_for_function(
-        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')")
+        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
+    )
     page.goto(server.url + "/#/jobs")
     page.wait_for_selector(f"[data-testid=job-row-{job_id}]")
     assert page.locator("[data-testid^=job-delete-]").count() == 0
     page.goto(server.url + "/#/alerts?section=S2")
     page.wait_for_selector("#alerts-table [data-testid^=alert-row-]")
     unresolved = page.locator(
-        "#alerts-table tr[data-testid^=alert-row-]:not([data-status=resolved])")
+        "#alerts-table tr[data-testid^=alert-row-]:not([data-status=resolved])"
+    )
     assert page.locator("[data-testid^=alert-resolve-]").count() == unresolved.count()
 
 

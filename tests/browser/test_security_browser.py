@@ -53,13 +53,17 @@ async function attack(api, ids) {
   return out;
 }
 """
-ATTACK_HTML = ("<!doctype html><html><head><title>elsewhere</title>"
-               "<script src='/attack.js'></script></head><body>a page elsewhere</body></html>")
+ATTACK_HTML = (
+    "<!doctype html><html><head><title>elsewhere</title>"
+    "<script src='/attack.js'></script></head><body>a page elsewhere</body></html>"
+)
 
 
 def frame_html(target: str) -> str:
-    return ("<!doctype html><html><head><title>framer</title></head><body>"
-            f"<iframe id='victim' src='{target}' width='800' height='600'></iframe></body></html>")
+    return (
+        "<!doctype html><html><head><title>framer</title></head><body>"
+        f"<iframe id='victim' src='{target}' width='800' height='600'></iframe></body></html>"
+    )
 
 
 class ElsewhereSite:
@@ -118,8 +122,12 @@ def an_unresolved_alert(server) -> dict:
 def test_a_page_on_another_port_can_neither_read_nor_change_anything(browser, server, elsewhere):
     alert = an_unresolved_alert(server)
     done_job = alert["job_id"]
-    long_job = {**WEAK_SCENARIO, "duration_s": 4.0, "track_length_m": 120,
-                "sections": [{"id": "L1", "label": "long run", "start_m": 0, "end_m": 120}]}
+    long_job = {
+        **WEAK_SCENARIO,
+        "duration_s": 4.0,
+        "track_length_m": 120,
+        "sections": [{"id": "L1", "label": "long run", "start_m": 0, "end_m": 120}],
+    }
     r = server.api.post("/jobs", json={"scenario": long_job, "label": "not to be cancelled"})
     assert r.status_code == 202, r.text
     running = r.json()["id"]
@@ -134,9 +142,10 @@ def test_a_page_on_another_port_can_neither_read_nor_change_anything(browser, se
     try:
         page.goto(elsewhere.url + "/attack.html")
         assert elsewhere.url != server.url and page.title() == "elsewhere"
-        out = page.evaluate("([api, ids]) => attack(api, ids)",
-                            [server.url + "/api/v1",
-                             {"alert": alert["id"], "running": running, "done": done_job}])
+        out = page.evaluate(
+            "([api, ids]) => attack(api, ids)",
+            [server.url + "/api/v1", {"alert": alert["id"], "running": running, "done": done_job}],
+        )
     finally:
         context.close()
 
@@ -148,8 +157,12 @@ def test_a_page_on_another_port_can_neither_read_nor_change_anything(browser, se
     # tests/service/test_security.py), and the browser dropped the answers (CORP): a side effect
     # would still have happened, so what counts is the state checked below
     api = server.url + "/api/v1"
-    for key in (f"POST {api}/alerts/{alert['id']}/resolve", f"POST {api}/jobs/{running}/cancel",
-                f"POST {api}/jobs/{done_job}", f"POST {api}/jobs"):
+    for key in (
+        f"POST {api}/alerts/{alert['id']}/resolve",
+        f"POST {api}/jobs/{running}/cancel",
+        f"POST {api}/jobs/{done_job}",
+        f"POST {api}/jobs",
+    ):
         assert seen.get(key) == "net::ERR_BLOCKED_BY_RESPONSE.NotSameOrigin", (key, seen)
     # DELETE and PUT are not allowed in no-cors mode: the browser itself refuses them
     assert out["delete"].startswith("error: TypeError") and out["limits"].startswith("error")
@@ -157,8 +170,7 @@ def test_a_page_on_another_port_can_neither_read_nor_change_anything(browser, se
     # nothing changed
     assert server.api.get(f"/alerts/{alert['id']}").json()["status"] == alert["status"]
     assert server.api.get(f"/jobs/{done_job}").status_code == 200
-    assert server.api.get(f"/jobs/{running}").json()["status"] in ("queued", "running",
-                                                                  "succeeded")
+    assert server.api.get(f"/jobs/{running}").json()["status"] in ("queued", "running", "succeeded")
     assert server.api.get("/limit-sets/default").json() == limits_before
     assert server.api.get("/jobs", params={"limit": 200}).json()["total"] == jobs_before
     # the long job is ours to cancel (through the API, as a tool): it need not run to the end
@@ -200,8 +212,14 @@ document.addEventListener('securitypolicyviolation', e => window.__csp.push(
 
 def csp_console(page) -> list[str]:
     lines: list[str] = []
-    page.on("console", lambda m: lines.append(m.text)
-            if "Content Security Policy" in m.text or "Refused to" in m.text else None)
+    page.on(
+        "console",
+        lambda m: (
+            lines.append(m.text)
+            if "Content Security Policy" in m.text or "Refused to" in m.text
+            else None
+        ),
+    )
     return lines
 
 
@@ -214,11 +232,13 @@ def test_dashboard_works_under_the_csp(page, server):
     assert "script-src 'self'" in r.headers["content-security-policy"]
     open_result(page, server, job_id)  # Plotly graphs drawn
     assert page.evaluate("window.__csp") == []
-    for view, ready in [("#/new", "[data-testid=in-vehicle-preset]"),
-                        ("#/jobs", f"[data-testid=job-row-{job_id}]"),
-                        ("#/alerts", "#alerts-table"),
-                        ("#/limits", "main h1, main h2"),
-                        ("#/sections/S2", "#section-alerts")]:
+    for view, ready in [
+        ("#/new", "[data-testid=in-vehicle-preset]"),
+        ("#/jobs", f"[data-testid=job-row-{job_id}]"),
+        ("#/alerts", "#alerts-table"),
+        ("#/limits", "main h1, main h2"),
+        ("#/sections/S2", "#section-alerts"),
+    ]:
         page.goto(f"{server.url}/{view}")
         page.wait_for_selector(ready)
         page.wait_for_timeout(200)

@@ -13,11 +13,18 @@ from .test_dashboard import shot
 pytestmark = pytest.mark.browser
 
 LINE = {
-    "id": "BLS", "name": "Study line", "track": "zhai-2004",
+    "id": "BLS",
+    "name": "Study line",
+    "track": "zhai-2004",
     "sections": [
         {"id": "A", "label": "approach", "start_m": 0, "end_m": 60},
-        {"id": "B", "label": "soft", "start_m": 60, "end_m": 120,
-         "track": {"ballast": {"stiffness_N_per_m": 3e7}}},
+        {
+            "id": "B",
+            "label": "soft",
+            "start_m": 60,
+            "end_m": 120,
+            "track": {"ballast": {"stiffness_N_per_m": 3e7}},
+        },
     ],
 }
 
@@ -49,10 +56,18 @@ def test_study_form_estimate_submit_progress_and_line_view(page, server, artifac
     page.fill("[data-testid=run-speed-0]", "100")
     page.wait_for_function(
         "document.querySelector('[data-testid=study-estimate]').dataset.windows !== undefined"
-        " && !document.querySelector('[data-testid=run-speed-0]').classList.contains('invalid')")
-    est = server.api.post("/studies/estimate", json={
-        "line_id": "BLS", "from_m": 0, "to_m": 120, "limit_set": "default",
-        "runs": [{"vehicle": "manchester-coach", "speed_kmh": 100}]}).json()
+        " && !document.querySelector('[data-testid=run-speed-0]').classList.contains('invalid')"
+    )
+    est = server.api.post(
+        "/studies/estimate",
+        json={
+            "line_id": "BLS",
+            "from_m": 0,
+            "to_m": 120,
+            "limit_set": "default",
+            "runs": [{"vehicle": "manchester-coach", "speed_kmh": 100}],
+        },
+    ).json()
     text = page.inner_text("[data-testid=study-estimate]")
     windows = page.get_attribute("[data-testid=study-estimate]", "data-windows")
     assert windows == str(est["windows"])
@@ -70,7 +85,8 @@ def test_study_form_estimate_submit_progress_and_line_view(page, server, artifac
     page.wait_for_function(
         "['succeeded', 'failed', 'cancelled'].includes("
         "document.querySelector('.study-progress [data-status]')?.dataset.status)",
-        timeout=300_000)
+        timeout=300_000,
+    )
     study = server.api.get(f"/studies/{sid}").json()
     assert study["status"] == "succeeded", study
     total = study["progress"]["total"]
@@ -114,8 +130,11 @@ SOFT = 1.5e6  # N/m: about 1 % of the preset's ballast stiffness, a deliberately
 def _finish(server, path: str) -> dict:
     from .conftest import wait_for
 
-    wait_for(path, lambda: server.api.get(path).json()["status"]
-             in ("succeeded", "failed", "cancelled"), timeout=300)
+    wait_for(
+        path,
+        lambda: server.api.get(path).json()["status"] in ("succeeded", "failed", "cancelled"),
+        timeout=300,
+    )
     out = server.api.get(path).json()
     assert out["status"] == "succeeded", out
     return out
@@ -124,20 +143,43 @@ def _finish(server, path: str) -> dict:
 def test_alerts_grouped_per_line_section_apart_from_an_adhoc_job(page, server, artifacts):
     from .test_dashboard import WEAK_SCENARIO
 
-    line = {"id": "BLA", "name": "Alert line", "track": "zhai-2004", "sections": [
-        {"id": "A", "label": "firm", "start_m": 0, "end_m": 60},
-        {"id": "B", "label": "very soft", "start_m": 60, "end_m": 120,
-         "track": {"ballast": {"stiffness_N_per_m": SOFT}}}]}
+    line = {
+        "id": "BLA",
+        "name": "Alert line",
+        "track": "zhai-2004",
+        "sections": [
+            {"id": "A", "label": "firm", "start_m": 0, "end_m": 60},
+            {
+                "id": "B",
+                "label": "very soft",
+                "start_m": 60,
+                "end_m": 120,
+                "track": {"ballast": {"stiffness_N_per_m": SOFT}},
+            },
+        ],
+    }
     if server.api.get("/lines/BLA").status_code == 404:
         assert server.api.post("/lines", json=line).status_code == 201
-    st = server.api.post("/studies", json={
-        "line_id": "BLA", "from_m": 0, "to_m": 120, "label": "soft B",
-        "runs": [{"vehicle": "manchester-coach", "speed_kmh": 60}]})
+    st = server.api.post(
+        "/studies",
+        json={
+            "line_id": "BLA",
+            "from_m": 0,
+            "to_m": 120,
+            "label": "soft B",
+            "runs": [{"vehicle": "manchester-coach", "speed_kmh": 60}],
+        },
+    )
     assert st.status_code == 202, st.text
     sid = st.json()["id"]
     # an ad-hoc job whose own soft section is also called "B"
-    scenario = {**WEAK_SCENARIO, "sections": [
-        {**WEAK_SCENARIO["sections"][0], "id": "A"}, {**WEAK_SCENARIO["sections"][1], "id": "B"}]}
+    scenario = {
+        **WEAK_SCENARIO,
+        "sections": [
+            {**WEAK_SCENARIO["sections"][0], "id": "A"},
+            {**WEAK_SCENARIO["sections"][1], "id": "B"},
+        ],
+    }
     job = server.api.post("/jobs", json={"scenario": scenario, "label": "ad-hoc B"}).json()
     _finish(server, f"/studies/{sid}")
     _finish(server, f"/jobs/{job['id']}")
@@ -155,10 +197,18 @@ def test_alerts_grouped_per_line_section_apart_from_an_adhoc_job(page, server, a
     assert head.startswith("Line BLA · section B · 0+"), head
     assert job_group.locator("tr.group-head").inner_text().startswith(f"Job {job['id']} (ad-hoc)")
     # every study alert on B is in the line group, none in the job's, and the other way round
-    in_line = {int(t.rsplit("-", 1)[1]) for t in line_group.locator(
-        "tr[data-testid^=alert-row-]").evaluate_all("rs => rs.map(r => r.dataset.testid)")}
-    in_job = {int(t.rsplit("-", 1)[1]) for t in job_group.locator(
-        "tr[data-testid^=alert-row-]").evaluate_all("rs => rs.map(r => r.dataset.testid)")}
+    in_line = {
+        int(t.rsplit("-", 1)[1])
+        for t in line_group.locator("tr[data-testid^=alert-row-]").evaluate_all(
+            "rs => rs.map(r => r.dataset.testid)"
+        )
+    }
+    in_job = {
+        int(t.rsplit("-", 1)[1])
+        for t in job_group.locator("tr[data-testid^=alert-row-]").evaluate_all(
+            "rs => rs.map(r => r.dataset.testid)"
+        )
+    }
     assert in_line == {a["id"] for a in study_alerts if a["section_id"] == "B"}
     assert in_job == {a["id"] for a in job_alerts if a["section_id"] == "B"}
     a0 = next(a for a in study_alerts if a["section_id"] == "B")
@@ -167,7 +217,8 @@ def test_alerts_grouped_per_line_section_apart_from_an_adhoc_job(page, server, a
     assert chain.startswith("0+") and 60 <= float(chain.replace("+", "")) <= 120, chain
     # the sections panel lists the line's B and the job's B as two scopes
     scopes = page.locator("[data-testid=section-row-B]").evaluate_all(
-        "rs => rs.map(r => r.dataset.scope)")
+        "rs => rs.map(r => r.dataset.scope)"
+    )
     assert "line:BLA:B" in scopes and f"job:{job['id']}:B" in scopes
     shot(page, artifacts / "study-alerts.png", full_page=True)
     page.screenshot(path="/tmp/shots/study-alerts.png", full_page=True)
@@ -182,9 +233,16 @@ def test_two_studies_side_by_side_on_the_line_view(page, server):
         assert server.api.post("/lines", json=LINE).status_code == 201
     ids = []
     for speed in (60, 100):
-        r = server.api.post("/studies", json={
-            "line_id": "BLS", "from_m": 0, "to_m": 120, "label": f"{speed} km/h",
-            "runs": [{"vehicle": "manchester-coach", "speed_kmh": speed}]})
+        r = server.api.post(
+            "/studies",
+            json={
+                "line_id": "BLS",
+                "from_m": 0,
+                "to_m": 120,
+                "label": f"{speed} km/h",
+                "runs": [{"vehicle": "manchester-coach", "speed_kmh": speed}],
+            },
+        )
         assert r.status_code == 202, r.text
         ids.append(r.json()["id"])
     for sid in ids:

@@ -88,8 +88,6 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-
-
 class Service:
     """`python -m trackvib.service serve` in its own process group."""
 

@@ -74,7 +74,10 @@ def test_dropping_one_default_quantity_from_a_new_set_needs_allow_missing(client
     assert c.post("/limit-sets", json={"name": "full", "quantities": default}).status_code == 201
     created = _events(c, action="limit_set.create")
     assert [(e["target_id"], e["user"]) for e in created] == [
-        ("full", "admin"), ("no-ballast", "admin"), ("default", "system")]  # newest first
+        ("full", "admin"),
+        ("no-ballast", "admin"),
+        ("default", "system"),
+    ]  # newest first
     assert created[1]["before"] is None and dropped not in created[1]["after"]["quantities"]
     full = c.get("/limit-sets/full").json()
     assert c.delete("/limit-sets/full").status_code == 204
@@ -86,14 +89,22 @@ def test_dropping_one_default_quantity_from_a_new_set_needs_allow_missing(client
 def test_versions_increment_and_old_versions_stay_readable(client):
     c = client
     v1 = partial_limit_set(
-        {"name": "site", "description": "first",
-         "quantities": {"rail_deflection_mm": {"alert": 1, "intervention": 2,
-                                               "immediate_action": 3}}}
+        {
+            "name": "site",
+            "description": "first",
+            "quantities": {
+                "rail_deflection_mm": {"alert": 1, "intervention": 2, "immediate_action": 3}
+            },
+        }
     )
     assert c.post("/limit-sets", json=v1).json()["version"] == 1
-    v2 = {**v1, "description": "second",
-          "quantities": {"rail_deflection_mm": {"alert": 4, "intervention": 5,
-                                                "immediate_action": 6}}}
+    v2 = {
+        **v1,
+        "description": "second",
+        "quantities": {
+            "rail_deflection_mm": {"alert": 4, "intervention": 5, "immediate_action": 6}
+        },
+    }
     del v2["name"]
     r = c.put("/limit-sets/site", json=v2)
     assert r.status_code == 200 and r.json()["version"] == 2
@@ -104,8 +115,10 @@ def test_versions_increment_and_old_versions_stay_readable(client):
     old = c.get("/limit-sets/site/versions/1").json()
     assert old["description"] == "first"
     assert old["quantities"]["rail_deflection_mm"]["alert"] == 1
-    assert c.get("/limit-sets/site/versions/2").json()["quantities"]["rail_deflection_mm"][
-        "alert"] == 4
+    assert (
+        c.get("/limit-sets/site/versions/2").json()["quantities"]["rail_deflection_mm"]["alert"]
+        == 4
+    )
     assert c.get("/limit-sets/site/versions/4").status_code == 404
     assert c.get("/limit-sets/nope/versions").status_code == 404
     # the installed default set is version 1, saved by the service itself
@@ -146,7 +159,11 @@ def test_user_and_token_changes_are_audited(client):
     events = _events(c)
     mine = [e for e in events if e["user"] == "admin"]
     assert [e["action"] for e in mine[:4]] == [
-        "user.disable", "token.revoke", "token.create", "user.create"]
+        "user.disable",
+        "token.revoke",
+        "token.create",
+        "user.create",
+    ]
     disable, revoke, create, add = mine[:4]
     assert add["target_id"] == "ann" and add["after"]["role"] == "engineer"
     assert add["after"]["can_log_in"] is True
@@ -194,8 +211,9 @@ HUGE = {"rail_deflection_mm": {"alert": 1e6, "intervention": 2e6, "immediate_act
 
 
 def _rail(checks: list[dict[str, Any]]) -> dict[str, Any]:
-    (k,) = [k for k in checks if k["section_id"] == "AU-WEAK"
-            and k["quantity"] == "rail_deflection_mm"]
+    (k,) = [
+        k for k in checks if k["section_id"] == "AU-WEAK" and k["quantity"] == "rail_deflection_mm"
+    ]
     return k
 
 
@@ -219,8 +237,11 @@ def test_alerts_record_the_token_user_and_resolve_needs_a_comment(service):
     (alert,) = c.get("/alerts", params={"job_id": job["id"]}).json()["items"]
     eng = _engineer(service)
 
-    r = c.post(f"/alerts/{alert['id']}/acknowledge",
-               json={"by": "someone-else", "comment": "inspection booked"}, headers=eng)
+    r = c.post(
+        f"/alerts/{alert['id']}/acknowledge",
+        json={"by": "someone-else", "comment": "inspection booked"},
+        headers=eng,
+    )
     assert r.status_code == 200, r.text
     a = r.json()
     assert a["acknowledged_by"] == "audit-eng" and a["acknowledged_at"]
@@ -262,8 +283,9 @@ def test_recheck_against_a_stricter_set_or_version_without_running_again(service
     assert stored_rail["level"] != "immediate_action"
 
     eng = _engineer(service)
-    r = c.post(f"/jobs/{job['id']}/recheck",
-               json={"limit_set": "audit-recheck", "version": 1}, headers=eng)
+    r = c.post(
+        f"/jobs/{job['id']}/recheck", json={"limit_set": "audit-recheck", "version": 1}, headers=eng
+    )
     assert r.status_code == 200, r.text
     strict = r.json()
     assert strict["job_id"] == job["id"] and strict["limit_set"] == "audit-recheck"
@@ -274,12 +296,16 @@ def test_recheck_against_a_stricter_set_or_version_without_running_again(service
     assert rail["limits"]["alert"] < stored_rail["limits"]["alert"]  # the strict version
     assert {k["quantity"] for k in strict["checks"]} == {"rail_deflection_mm"}
     # against the job's own set and version: the stored levels again
-    r = c.post(f"/jobs/{job['id']}/recheck",
-               json={"limit_set": "default", "version": done["limit_set_version"]}, headers=eng)
+    r = c.post(
+        f"/jobs/{job['id']}/recheck",
+        json={"limit_set": "default", "version": done["limit_set_version"]},
+        headers=eng,
+    )
     assert r.status_code == 200, r.text
     same = {(k["section_id"], k["quantity"]): (k["level"], k["value"]) for k in r.json()["checks"]}
-    assert same == {(k["section_id"], k["quantity"]): (k["level"], k["value"])
-                    for k in stored["checks"]}
+    assert same == {
+        (k["section_id"], k["quantity"]): (k["level"], k["value"]) for k in stored["checks"]
+    }
     # the current version (2) is the default of "version": huge limits, no level
     r = c.post(f"/jobs/{job['id']}/recheck", json={"limit_set": "audit-recheck"}, headers=eng)
     assert r.json()["limit_set_version"] == 2 and _rail(r.json()["checks"])["level"] is None
@@ -289,8 +315,11 @@ def test_recheck_against_a_stricter_set_or_version_without_running_again(service
     assert after["attempts"] == done["attempts"] and after["worst_level"] == done["worst_level"]
     assert c.get("/alerts", params={"job_id": job["id"]}).json()["total"] == alerts_before
     events = _events(c, action="job.recheck", target_id=str(job["id"]))
-    assert [e["after"]["limit_set"] for e in events] == ["audit-recheck", "default",
-                                                         "audit-recheck"]
+    assert [e["after"]["limit_set"] for e in events] == [
+        "audit-recheck",
+        "default",
+        "audit-recheck",
+    ]
     assert [e["after"]["limit_set_version"] for e in events][::2] == [2, 1]
     assert events[2]["user"] == "audit-eng"
     assert events[2]["after"]["worst_level"] == "immediate_action"

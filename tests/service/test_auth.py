@@ -102,7 +102,8 @@ def test_revoked_token_gets_401(client):
     assert created.status_code == 201, created.text
     token = created.json()["token"]
     assert client.get("/auth/me", headers=bearer(token)).json() == {
-        "name": "engineer", "role": "viewer"
+        "name": "engineer",
+        "role": "viewer",
     }
     r = client.post(f"/tokens/{created.json()['id']}/revoke")
     assert r.status_code == 200 and r.json()["revoked_at"] is not None
@@ -165,8 +166,11 @@ def test_admin_can_edit_limit_sets_delete_jobs_and_manage_users(client):
     body = client.get("/limit-sets/default").json()
     r = client.put(
         "/limit-sets/default",
-        json={"description": "edited", "sources": body["sources"],
-              "quantities": body["quantities"]},
+        json={
+            "description": "edited",
+            "sources": body["sources"],
+            "quantities": body["quantities"],
+        },
     )
     assert r.status_code == 200, r.text
     job_id = client.post("/jobs", json={"scenario": QUICK}).json()["id"]
@@ -187,13 +191,15 @@ def test_a_token_role_cannot_exceed_its_user(client):
 def test_login_returns_a_token_that_works(client):
     client.post("/users", json={"name": "eve", "role": "engineer", "password": "correct-horse"})
     anon = {"Authorization": ""}
-    r = client.post("/auth/login", json={"username": "eve", "password": "wrong-horse"},
-                    headers=anon)
+    r = client.post(
+        "/auth/login", json={"username": "eve", "password": "wrong-horse"}, headers=anon
+    )
     assert r.status_code == 401 and _detail(r)[0]["type"] == "bad_credentials"
     r = client.post("/auth/login", json={"username": "nobody", "password": "x"}, headers=anon)
     assert r.status_code == 401
-    r = client.post("/auth/login", json={"username": "eve", "password": "correct-horse"},
-                    headers=anon)
+    r = client.post(
+        "/auth/login", json={"username": "eve", "password": "correct-horse"}, headers=anon
+    )
     assert r.status_code == 200, r.text
     body = r.json()
     assert body["token_type"] == "bearer" and body["user"] == {"name": "eve", "role": "engineer"}
@@ -204,8 +210,9 @@ def test_login_returns_a_token_that_works(client):
     expires = [t for t in client.get("/tokens").json()["items"] if t["name"] == "login"]
     assert expires and expires[0]["expires_at"] is not None
     client.post("/users/eve/disable")
-    r = client.post("/auth/login", json={"username": "eve", "password": "correct-horse"},
-                    headers=anon)
+    r = client.post(
+        "/auth/login", json={"username": "eve", "password": "correct-horse"}, headers=anon
+    )
     assert r.status_code == 401
 
 
@@ -216,12 +223,19 @@ def test_per_user_cap_on_queued_jobs(make_client, engineer_token):
     r = c.post("/jobs", json={"scenario": QUICK})
     assert r.status_code == 429, r.text
     item = _detail(r)[0]
-    assert item["type"] == "too_many_queued_jobs" and "TRACKVIB_MAX_QUEUED_JOBS_PER_USER" in (
-        item["msg"]
+    assert (
+        item["type"] == "too_many_queued_jobs"
+        and "TRACKVIB_MAX_QUEUED_JOBS_PER_USER" in (item["msg"])
     )
     # another user is not held up by this one's queue
-    assert c.post("/jobs", json={"scenario": QUICK}, headers=bearer(
-        make_token(c.database_url, "admin", "admin"))).status_code == 202
+    assert (
+        c.post(
+            "/jobs",
+            json={"scenario": QUICK},
+            headers=bearer(make_token(c.database_url, "admin", "admin")),
+        ).status_code
+        == 202
+    )
     # a cancelled job no longer counts
     first = c.get("/jobs").json()["items"][-1]["id"]
     assert c.post(f"/jobs/{first}/cancel").status_code == 200
@@ -248,8 +262,17 @@ def test_token_create_prints_a_working_token_last(tmp_path, make_client):
     assert r.returncode == 0, r.stderr
     token = r.stdout.strip().splitlines()[-1]
     assert token.startswith("tv_") and " " not in token
-    r = _cli("users", "add", "--user", "ann", "--role", "viewer", "--password-stdin", db=db,
-             stdin="a-long-password\n")
+    r = _cli(
+        "users",
+        "add",
+        "--user",
+        "ann",
+        "--role",
+        "viewer",
+        "--password-stdin",
+        db=db,
+        stdin="a-long-password\n",
+    )
     assert r.returncode == 0, r.stderr
     r = _cli("users", "list", db=db)
     assert "ci-bot" in r.stdout and "ann" in r.stdout and "engineer" in r.stdout
@@ -261,7 +284,8 @@ def test_token_create_prints_a_working_token_last(tmp_path, make_client):
     app = create_app(Settings(database_url=f"sqlite:///{db}", workers=0, auto_migrate=False))
     with TestClient(app, base_url="http://testserver/api/v1") as c:
         assert c.get("/auth/me", headers=bearer(token)).json() == {
-            "name": "ci-bot", "role": "engineer"
+            "name": "ci-bot",
+            "role": "engineer",
         }
         r = c.post("/auth/login", json={"username": "ann", "password": "a-long-password"})
         assert r.status_code == 200
@@ -302,8 +326,7 @@ def test_first_start_creates_admin_and_writes_the_password_file(tmp_path):
 
 
 def test_auth_off_refuses_a_non_loopback_bind(tmp_path):
-    r = _cli("serve", "--host", "0.0.0.0", "--port", "1", db=tmp_path / "x.db",
-             TRACKVIB_AUTH="off")
+    r = _cli("serve", "--host", "0.0.0.0", "--port", "1", db=tmp_path / "x.db", TRACKVIB_AUTH="off")
     assert r.returncode == 2
     assert "TRACKVIB_AUTH=off" in r.stderr and "loopback" in r.stderr
     assert not (tmp_path / "x.db").exists()  # refused before touching anything

@@ -63,8 +63,11 @@ def test_whole_worker_killed_mid_job_its_job_finishes_elsewhere(celery_service):
     done = svc.wait_done(job["id"])
     assert done["status"] == "succeeded" and done["attempts"] == 2, done
     group.start_one()  # two workers again for the next tests
-    wait_for("two live workers", lambda: svc.client.get("/health").json()["workers_alive"] == 2,
-             timeout=60)
+    wait_for(
+        "two live workers",
+        lambda: svc.client.get("/health").json()["workers_alive"] == 2,
+        timeout=60,
+    )
 
 
 def _owns(parent: int, child: int) -> bool:
@@ -94,8 +97,9 @@ def _row(svc, job_id: int, columns: str):
     engine = create_engine(svc.database_url)
     try:
         with engine.connect() as con:
-            return con.execute(text(f"SELECT {columns} FROM jobs WHERE id = :i"),
-                               {"i": job_id}).one()
+            return con.execute(
+                text(f"SELECT {columns} FROM jobs WHERE id = :i"), {"i": job_id}
+            ).one()
     finally:
         engine.dispose()
 
@@ -123,8 +127,10 @@ def test_twenty_jobs_on_two_workers_each_finishes_once(celery_service):
     try:
         with engine.connect() as con:
             stored = con.execute(
-                text("SELECT job_id, count(*) FROM results WHERE job_id = ANY(:ids) "
-                     "GROUP BY job_id"), {"ids": ids}
+                text(
+                    "SELECT job_id, count(*) FROM results WHERE job_id = ANY(:ids) GROUP BY job_id"
+                ),
+                {"ids": ids},
             ).all()
             workers = con.execute(
                 text("SELECT count(DISTINCT worker_id) FROM jobs WHERE id = ANY(:ids)"),

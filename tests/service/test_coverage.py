@@ -8,14 +8,16 @@ from .conftest import QUICK, partial_limit_set
 
 REPRO = coverage_repro("CV-")
 # flags everything that is assessed: any assessed section would raise an alert
-STRICT = partial_limit_set({
-    "name": "coverage-strict",
-    "description": "limits every loaded section reaches",
-    "sources": ["test"],
-    "quantities": {
-        "rail_deflection_mm": {"alert": 1e-12, "intervention": 50, "immediate_action": 60},
-    },
-})
+STRICT = partial_limit_set(
+    {
+        "name": "coverage-strict",
+        "description": "limits every loaded section reaches",
+        "sources": ["test"],
+        "quantities": {
+            "rail_deflection_mm": {"alert": 1e-12, "intervention": 50, "immediate_action": 60},
+        },
+    }
+)
 
 
 def test_section_never_reached_is_not_assessed_anywhere(service):

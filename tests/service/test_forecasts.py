@@ -60,8 +60,10 @@ def recording_body(recorded_on: str, amplitude_mm: float) -> dict:
 def world(tmp_path_factory):
     svc = Service(tmp_path_factory.mktemp("forecasts") / "t.db").start()
     c = svc.client
-    r = c.post("/lines", json={"id": LINE_ID, "name": "forecast line", "track": TRACK,
-                               "sections": SECTIONS})
+    r = c.post(
+        "/lines",
+        json={"id": LINE_ID, "name": "forecast line", "track": TRACK, "sections": SECTIONS},
+    )
     assert r.status_code == 201, r.text
     recs = []
     for on, amp in RECORDINGS:
@@ -81,9 +83,10 @@ def world(tmp_path_factory):
 @pytest.fixture(scope="module")
 def li_selig(world):
     svc, study, _ = world
-    r = svc.client.post(f"/studies/{study['id']}/forecast",
-                        json={"model": "li-selig", "years": 20, "traffic": TRAFFIC,
-                              "params": SOFT_CLAY})
+    r = svc.client.post(
+        f"/studies/{study['id']}/forecast",
+        json={"model": "li-selig", "years": 20, "traffic": TRAFFIC, "params": SOFT_CLAY},
+    )
     assert r.status_code == 202, r.text
     return r.json()
 
@@ -124,8 +127,12 @@ def test_mgt_follows_the_axle_load_and_the_traffic(world, li_selig):
     """MGT per year = trains/day x 365 x axles x axle load / g, axle load = 2 x static wheel."""
     svc, study, _ = world
     secs = svc.client.get(f"/studies/{study['id']}/sections").json()["items"]
-    wheel_kN = max(r["max_static_wheel_load_kN"] for s in secs for r in s["runs"]
-                   if r.get("max_static_wheel_load_kN"))
+    wheel_kN = max(
+        r["max_static_wheel_load_kN"]
+        for s in secs
+        for r in s["runs"]
+        if r.get("max_static_wheel_load_kN")
+    )
     t = TRAFFIC[0]
     expected = t["trains_per_day"] * 365 * t["axles_per_train"] * 2 * wheel_kN / 9.80665 / 1e6
     assert li_selig["mgt_per_year"] == pytest.approx(expected, rel=1e-4)
@@ -138,11 +145,14 @@ def test_the_section_with_the_higher_pressure_settles_more(world, li_selig):
     read here from the study's envelope, not assumed.)"""
     svc, study, _ = world
     c = svc.client
-    env = c.get(f"/studies/{study['id']}/envelope",
-                params={"quantity": "subgrade_pressure_kPa"}).json()["runs"][0]
+    env = c.get(
+        f"/studies/{study['id']}/envelope", params={"quantity": "subgrade_pressure_kPa"}
+    ).json()["runs"][0]
     x, p = np.asarray(env["chainage_m"]), np.asarray(env["values"], dtype=float)
-    mid = {sid: np.nanmean(p[(x >= a + 20) & (x < b - 20)])
-           for sid, a, b in (("S", 0, 150), ("W", 150, 300))}
+    mid = {
+        sid: np.nanmean(p[(x >= a + 20) & (x < b - 20)])
+        for sid, a, b in (("S", 0, 150), ("W", 150, 300))
+    }
     items = {i["section_id"]: i for i in li_selig["items"]}
     higher = max(mid, key=mid.get)
     lower = min(mid, key=mid.get)
@@ -189,8 +199,10 @@ def test_measured_trend_beside_the_model(world, li_selig):
     assert set(measured) == {"S", "W"}
     mgt = li_selig["mgt_per_year"]
     for sid, m in measured.items():
-        sds = [next(s["max_sd_mm"] for s in r["quality"]["sections"] if s["section_id"] == sid)
-               for r in recs]
+        sds = [
+            next(s["max_sd_mm"] for s in r["quality"]["sections"] if s["section_id"] == sid)
+            for r in recs
+        ]
         assert [p["sd_mm"] for p in m["recordings"]] == pytest.approx(sds)
         x1 = m["recordings"][1]["mgt"]
         days = 365  # 2025-03-01 to 2026-03-01
@@ -208,8 +220,10 @@ def test_measured_trend_beside_the_model(world, li_selig):
 def test_shenton_forecast_and_the_profiles(world):
     svc, study, _ = world
     c = svc.client
-    r = c.post(f"/studies/{study['id']}/forecast",
-               json={"model": "shenton", "years": 5, "traffic": TRAFFIC})
+    r = c.post(
+        f"/studies/{study['id']}/forecast",
+        json={"model": "shenton", "years": 5, "traffic": TRAFFIC},
+    )
     assert r.status_code == 202 and r.json()["status"] == "succeeded", r.text
     fc = r.json()
     prof = c.get(f"/forecasts/{fc['id']}/profiles").json()
@@ -233,8 +247,10 @@ def test_plan_orders_sections_by_earliest_intervention(world, li_selig):
     svc, study, _ = world
     c = svc.client
     rec = c.get(f"/forecasts/{li_selig['id']}").json()
-    r = c.post(f"/studies/{study['id']}/forecast",
-               json={"model": "li-selig", "years": 20, "traffic": TRAFFIC, "params": SOFT_CLAY})
+    r = c.post(
+        f"/studies/{study['id']}/forecast",
+        json={"model": "li-selig", "years": 20, "traffic": TRAFFIC, "params": SOFT_CLAY},
+    )
     assert r.status_code == 202
     newest = r.json()
     plan = c.get(f"/lines/{LINE_ID}/plan")
@@ -271,9 +287,13 @@ def test_traffic_defaults_to_the_study_and_is_required(world):
     r = c.post(f"/studies/{study['id']}/forecast", json={"model": "shenton", "years": 5})
     assert r.status_code == 422, r.text
     assert r.json()["detail"][0]["loc"] == ["body", "traffic"]
-    bad = c.post(f"/studies/{study['id']}/forecast",
-                 json={"model": "shenton", "traffic": [{"run": 3, "trains_per_day": 1,
-                                                         "axles_per_train": 4}]})
+    bad = c.post(
+        f"/studies/{study['id']}/forecast",
+        json={
+            "model": "shenton",
+            "traffic": [{"run": 3, "trains_per_day": 1, "axles_per_train": 4}],
+        },
+    )
     assert bad.status_code == 422
     assert bad.json()["detail"][0]["loc"] == ["body", "traffic", 0, "run"]
 
@@ -283,12 +303,16 @@ def test_unknown_model_and_bad_params_are_422(world):
     c = svc.client
     r = c.post(f"/studies/{study['id']}/forecast", json={"model": "nope", "traffic": TRAFFIC})
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "model"]
-    r = c.post(f"/studies/{study['id']}/forecast",
-               json={"model": "shenton", "traffic": TRAFFIC, "params": {"no_such": 1}})
+    r = c.post(
+        f"/studies/{study['id']}/forecast",
+        json={"model": "shenton", "traffic": TRAFFIC, "params": {"no_such": 1}},
+    )
     assert r.status_code == 422
     assert r.json()["detail"][0]["loc"][:2] == ["body", "params"]
-    r = c.post(f"/studies/{study['id']}/forecast",
-               json={"model": "shenton", "traffic": TRAFFIC, "years": 0})
+    r = c.post(
+        f"/studies/{study['id']}/forecast",
+        json={"model": "shenton", "traffic": TRAFFIC, "years": 0},
+    )
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "years"]
 
 
@@ -311,8 +335,11 @@ def test_viewer_reads_but_cannot_forecast_and_the_write_is_audited(world, li_sel
     svc, study, _ = world
     viewer = bearer(make_token(f"sqlite:///{svc.db_path}", "fc-viewer", "viewer"))
     c = svc.client
-    r = c.post(f"/studies/{study['id']}/forecast", headers=viewer,
-               json={"model": "shenton", "traffic": TRAFFIC})
+    r = c.post(
+        f"/studies/{study['id']}/forecast",
+        headers=viewer,
+        json={"model": "shenton", "traffic": TRAFFIC},
+    )
     assert r.status_code == 403
     assert c.get(f"/forecasts/{li_selig['id']}", headers=viewer).status_code == 200
     assert c.get(f"/lines/{LINE_ID}/plan", headers=viewer).status_code == 200
@@ -344,9 +371,11 @@ def test_plan_ordering_rule_nulls_last_then_the_other_levels():
     from trackvib.service.forecasts import _plan_key
 
     def item(sid, start, **dates):
-        return {"section_id": sid, "start_m": start,
-                **{f"{lv}_date": dates.get(lv) for lv in ("alert", "intervention",
-                                                          "immediate_action")}}
+        return {
+            "section_id": sid,
+            "start_m": start,
+            **{f"{lv}_date": dates.get(lv) for lv in ("alert", "intervention", "immediate_action")},
+        }
 
     rows = [
         item("none-late-alert", 0, alert="2031-01-01"),
@@ -357,8 +386,14 @@ def test_plan_ordering_rule_nulls_last_then_the_other_levels():
         item("none-early-alert", 50, alert="2026-06-01"),
     ]
     got = [r["section_id"] for r in sorted(rows, key=_plan_key)]
-    assert got == ["iv-2028-a", "iv-2028-b", "iv-2030", "none-early-alert", "none-late-alert",
-                   "none"]
+    assert got == [
+        "iv-2028-a",
+        "iv-2028-b",
+        "iv-2030",
+        "none-early-alert",
+        "none-late-alert",
+        "none",
+    ]
 
 
 def test_deleting_the_study_deletes_its_forecasts(world, li_selig):

@@ -14,7 +14,14 @@ import pytest
 from .conftest import BACKEND, REPO
 
 TABLES = {
-    "scenarios", "jobs", "job_sections", "results", "limit_sets", "checks", "alerts", "users",
+    "scenarios",
+    "jobs",
+    "job_sections",
+    "results",
+    "limit_sets",
+    "checks",
+    "alerts",
+    "users",
     "api_tokens",
 }
 TABLES |= {"service_heartbeats"}  # 0006
@@ -61,8 +68,13 @@ def test_alembic_upgrade_downgrade_upgrade(tmp_path):
     assert "submitted_by" in _columns(db, "jobs")
     _run([*alembic, "downgrade", "0004"], db)  # 0005_users_tokens down: tables and column gone
     assert _tables(db) == TABLES - LINES - {
-        "studies", "forecasts",
-        "users", "api_tokens", "service_heartbeats", "audit_events", "limit_set_versions"
+        "studies",
+        "forecasts",
+        "users",
+        "api_tokens",
+        "service_heartbeats",
+        "audit_events",
+        "limit_set_versions",
     }
     assert "submitted_by" not in _columns(db, "jobs") and "worker_id" in _columns(db, "jobs")
     _run([*alembic, "upgrade", "head"], db)
@@ -70,15 +82,27 @@ def test_alembic_upgrade_downgrade_upgrade(tmp_path):
     # 0007_audit down and up again: its tables and columns go and come back
     _run([*alembic, "downgrade", "0006"], db)
     assert _tables(db) == TABLES - LINES - {
-        "studies", "forecasts", "audit_events", "limit_set_versions"
+        "studies",
+        "forecasts",
+        "audit_events",
+        "limit_set_versions",
     }
     assert "version" not in _columns(db, "limit_sets")
     assert "limit_set_version" not in _columns(db, "jobs")
     assert "resolve_comment" not in _columns(db, "alerts") and "comment" in _columns(db, "alerts")
     _run([*alembic, "upgrade", "head"], db)
     assert _tables(db) == TABLES
-    assert {"id", "at", "user", "action", "target_type", "target_id", "before", "after",
-            "comment"} == _columns(db, "audit_events")
+    assert {
+        "id",
+        "at",
+        "user",
+        "action",
+        "target_type",
+        "target_id",
+        "before",
+        "after",
+        "comment",
+    } == _columns(db, "audit_events")
     assert "version" in _columns(db, "limit_sets") and "limit_set_version" in _columns(db, "jobs")
     assert {"acknowledge_comment", "resolve_comment"} <= _columns(db, "alerts")
     with sqlite3.connect(db) as con:
@@ -111,9 +135,9 @@ def test_migrate_command_installs_default_limit_set(tmp_path):
         assert con.execute("SELECT name, is_default FROM limit_sets").fetchall() == [("default", 1)]
     with sqlite3.connect(db) as con:  # the default set is its version 1
         assert con.execute("SELECT version FROM limit_sets").fetchall() == [(1,)]
-        assert con.execute(
-            "SELECT limit_set_name, version FROM limit_set_versions"
-        ).fetchall() == [("default", 1)]
+        assert con.execute("SELECT limit_set_name, version FROM limit_set_versions").fetchall() == [
+            ("default", 1)
+        ]
     _run([sys.executable, "-m", "trackvib.service", "migrate"], db)  # idempotent
     _run([sys.executable, "-m", "trackvib.service", "migrate", "--downgrade", "base"], db)
     assert _tables(db) == set()
@@ -198,8 +222,8 @@ def test_every_migration_up_down_up(database, request, tmp_path):
     else:
         url = request.getfixturevalue("postgres_server").create_database("mig")
     revisions = [
-        r.revision for r in reversed(list(ScriptDirectory.from_config(alembic_config(url))
-                                          .walk_revisions()))
+        r.revision
+        for r in reversed(list(ScriptDirectory.from_config(alembic_config(url)).walk_revisions()))
     ]
     assert revisions[0] == "0001" and len(revisions) >= 7, revisions
     seen: list[set[str]] = []

@@ -37,8 +37,7 @@ def _jobs(factory, n: int) -> list[int]:
         limit_defaults.ensure_default_limit_set(s)
         ls = crud.get_default_limit_set(s)
         return [
-            crud.create_job(s, scenario=QUICK, cost={}, limit_set=ls, label=None,
-                            max_attempts=3).id
+            crud.create_job(s, scenario=QUICK, cost={}, limit_set=ls, label=None, max_attempts=3).id
             for _ in range(n)
         ]
 

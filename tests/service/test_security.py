@@ -17,8 +17,13 @@ HEADERS = {
     "x-content-type-options": "nosniff",
     "referrer-policy": "no-referrer",
 }
-CSP_REQUIRED = ("default-src 'self'", "script-src 'self'", "object-src 'none'",
-                "frame-ancestors 'none'", "base-uri 'self'")
+CSP_REQUIRED = (
+    "default-src 'self'",
+    "script-src 'self'",
+    "object-src 'none'",
+    "frame-ancestors 'none'",
+    "base-uri 'self'",
+)
 
 
 def assert_security_headers(response) -> None:
@@ -36,8 +41,14 @@ def test_csp_has_the_required_directives_and_no_unsafe_script():
 
 @pytest.mark.parametrize(
     ("header", "name"),
-    [("127.0.0.1:8000", "127.0.0.1"), ("LocalHost", "localhost"), ("[::1]:8000", "::1"),
-     ("example.org.", "example.org"), ("::1", "::1"), ("", "")],
+    [
+        ("127.0.0.1:8000", "127.0.0.1"),
+        ("LocalHost", "localhost"),
+        ("[::1]:8000", "::1"),
+        ("example.org.", "example.org"),
+        ("::1", "::1"),
+        ("", ""),
+    ],
 )
 def test_host_name(header, name):
     assert host_name(header) == name
@@ -55,7 +66,11 @@ def test_default_allow_list_is_the_bound_host_and_loopback(monkeypatch):
     monkeypatch.delenv("TRACKVIB_ALLOWED_HOSTS", raising=False)
     assert Settings().resolved_allowed_hosts() == ("127.0.0.1", "localhost", "::1")
     assert Settings(host="10.1.2.3").resolved_allowed_hosts() == (
-        "10.1.2.3", "localhost", "127.0.0.1", "::1")
+        "10.1.2.3",
+        "localhost",
+        "127.0.0.1",
+        "::1",
+    )
     # a wildcard bind is no host name: only loopback until TRACKVIB_ALLOWED_HOSTS is set
     assert Settings(host="0.0.0.0").resolved_allowed_hosts() == ("localhost", "127.0.0.1", "::1")
     monkeypatch.setenv("TRACKVIB_ALLOWED_HOSTS", " Track.Example.org , [::1]")
@@ -69,8 +84,12 @@ def test_foreign_host_gets_400_json_and_changes_nothing(make_client, monkeypatch
     job = c.post("/jobs", json={"scenario": QUICK}, headers=local)
     assert job.status_code == 202, job.text
     job_id = job.json()["id"]
-    for method, path in [("GET", "/jobs"), ("DELETE", f"/jobs/{job_id}"),
-                         ("POST", f"/jobs/{job_id}/cancel"), ("GET", "/health")]:
+    for method, path in [
+        ("GET", "/jobs"),
+        ("DELETE", f"/jobs/{job_id}"),
+        ("POST", f"/jobs/{job_id}/cancel"),
+        ("GET", "/health"),
+    ]:
         r = c.request(method, path, headers={"Host": "evil.example"})
         assert r.status_code == 400, (method, path, r.text)
         (item,) = r.json()["detail"]
@@ -126,11 +145,18 @@ def test_cross_site_state_changes_get_403_and_change_nothing(client, headers):
 
 def test_cross_site_reads_are_refused_but_navigations_pass(client):
     c = client
-    fetch = {"Origin": "http://127.0.0.1:9999", "Sec-Fetch-Site": "same-site",
-             "Sec-Fetch-Mode": "cors", "Sec-Fetch-Dest": "empty"}
+    fetch = {
+        "Origin": "http://127.0.0.1:9999",
+        "Sec-Fetch-Site": "same-site",
+        "Sec-Fetch-Mode": "cors",
+        "Sec-Fetch-Dest": "empty",
+    }
     assert c.get("/jobs", headers=fetch).status_code == 403
-    link = {"Sec-Fetch-Site": "cross-site", "Sec-Fetch-Mode": "navigate",
-            "Sec-Fetch-Dest": "document"}
+    link = {
+        "Sec-Fetch-Site": "cross-site",
+        "Sec-Fetch-Mode": "navigate",
+        "Sec-Fetch-Dest": "document",
+    }
     assert c.get("/health", headers=link).status_code == 200
     frame = {**link, "Sec-Fetch-Dest": "iframe"}
     assert c.get("/health", headers=frame).status_code == 403
@@ -138,8 +164,7 @@ def test_cross_site_reads_are_refused_but_navigations_pass(client):
 
 def test_same_origin_and_tool_requests_pass(client):
     c = client
-    own = {"Origin": "http://testserver", "Sec-Fetch-Site": "same-origin",
-           "Sec-Fetch-Mode": "cors"}
+    own = {"Origin": "http://testserver", "Sec-Fetch-Site": "same-origin", "Sec-Fetch-Mode": "cors"}
     r = c.post("/jobs", json={"scenario": QUICK}, headers=own)
     assert r.status_code == 202, r.text
     assert c.post(f"/jobs/{r.json()['id']}/cancel", headers=own).status_code == 200
@@ -165,12 +190,19 @@ def test_cors_for_a_configured_origin_only(make_client):
     assert r.status_code == 200
     assert r.headers["access-control-allow-origin"] == "https://tools.example.org"
     assert "access-control-allow-credentials" not in r.headers
-    pre = c.options("/jobs", headers={**origin, "Access-Control-Request-Method": "POST",
-                                      "Access-Control-Request-Headers": "authorization"})
+    pre = c.options(
+        "/jobs",
+        headers={
+            **origin,
+            "Access-Control-Request-Method": "POST",
+            "Access-Control-Request-Headers": "authorization",
+        },
+    )
     assert pre.status_code == 200
     assert "POST" in pre.headers["access-control-allow-methods"]
-    other = c.get("/health", headers={"Origin": "https://evil.example",
-                                      "Sec-Fetch-Site": "cross-site"})
+    other = c.get(
+        "/health", headers={"Origin": "https://evil.example", "Sec-Fetch-Site": "cross-site"}
+    )
     assert other.status_code == 403
     assert "access-control-allow-origin" not in other.headers
 

@@ -39,6 +39,9 @@ MIN_ACTIVE_MARGIN_M = 10.0
 # The leading wheel's travel per segment, m (chosen, assumed; bench/moving_window_bench.py): a
 # longer segment integrates more rail per step, a shorter one factorises more often.
 SEGMENT_M = 20.0
+# Above this share of the critical speed the whole track is integrated (chosen): the deflection
+# bowl spreads without bound as v -> v_cr.
+MAX_CRITICAL_SPEED_RATIO = 0.9
 # The moving window is used only when it integrates at most this share of the model's DOFs on
 # average (chosen): on a short model it would save little and change the arithmetic.
 MAX_ACTIVE_SHARE = 0.5
@@ -47,21 +50,41 @@ MAX_ACTIVE_SHARE = 0.5
 def decay_length_m(props: TrackProperties) -> float:
     """1/beta, m: beta = (k / (4 E I))^(1/4), k = the rail seat's pad, ballast and subgrade
     springs in series per sleeper spacing (N/m per m of rail); Hetenyi 1946, ch. II."""
-    springs = [props.pad_stiffness_N_per_m, props.ballast_stiffness_N_per_m]
-    if not props.rigid_subgrade:
-        springs.append(props.subgrade_stiffness_N_per_m)
-    k_seat = 1.0 / sum(1.0 / k for k in springs)
-    k = k_seat / props.sleeper_spacing_m
+    k = props.support_stiffness_N_per_m / props.sleeper_spacing_m
     beta = (k / (4.0 * props.E_Pa * props.I_m4)) ** 0.25
     return 1.0 / beta
 
 
-def active_margin_m(props: list[TrackProperties], support_factor_min: float = 1.0) -> float:
+def critical_speed_m_per_s(props: TrackProperties, support_factor: float = 1.0) -> float:
+    """v_cr = (4 k E I / m^2)^(1/4), m/s, of the rail as a beam on a Winkler foundation
+    (Fryba, "Vibration of Solids and Structures under Moving Loads", 3rd ed. 1999, ch. 1),
+    with k the seat springs in series per spacing scaled by ``support_factor`` and m the rail
+    plus its sleeper and ballast block per spacing (they move with the rail at these
+    frequencies; the heavier mass gives the lower, safer v_cr)."""
+    k = support_factor * props.support_stiffness_N_per_m / props.sleeper_spacing_m
+    m = props.mass_kg_per_m + (props.sleeper_mass_kg + props.ballast_mass_kg) / (
+        props.sleeper_spacing_m
+    )
+    return (4.0 * k * props.E_Pa * props.I_m4 / m**2) ** 0.25
+
+
+def active_margin_m(
+    props: list[TrackProperties], support_factor_min: float = 1.0, speed_m_per_s: float = 0.0
+) -> float:
     """Rail kept active behind the last wheel and ahead of the leading one, m, from the
-    softest track: a support scaled by ``support_factor_min`` (soft spots) has a decay length
-    longer by at most its -1/4th power (the pad is not scaled, so the seat softens less)."""
-    longest = max(decay_length_m(p) for p in props)
-    longest /= min(1.0, support_factor_min) ** 0.25
+    longest decay length of the tracks in the model (inf: too near the critical speed).
+
+    A support scaled by ``support_factor_min`` (soft spots) has a decay length longer by at
+    most its -1/4th power (the pad is not scaled, so the seat softens less). At a speed v the
+    steady deflection of a load on the beam decays as exp(-beta sqrt(1 - (v/v_cr)^2) |x|)
+    (the roots of E I r^4 + m v^2 r^2 + k = 0), so the decay length grows by 1/sqrt(1 - a^2)."""
+    f = min(1.0, support_factor_min)
+    longest = 0.0
+    for p in props:
+        a = speed_m_per_s / critical_speed_m_per_s(p, f)
+        if a >= MAX_CRITICAL_SPEED_RATIO:
+            return math.inf
+        longest = max(longest, decay_length_m(p) / f**0.25 / math.sqrt(1.0 - a * a))
     return max(MIN_ACTIVE_MARGIN_M, ACTIVE_MARGIN_DECAY_LENGTHS * longest)
 
 
@@ -142,6 +165,7 @@ def moving_segments(
     initial_state: str,
     props: list[TrackProperties],
     support_factor_min: float,
+    max_speed_m_per_s: float,
     leading_position_m: np.ndarray,
     wheel_offset_m: np.ndarray,
     node_x_m: np.ndarray,
@@ -150,10 +174,14 @@ def moving_segments(
     n_dofs: int,
 ) -> tuple[Segment, ...] | None:
     """The moving window's segments, or None where the whole track is to be integrated:
-    asked so (``mode`` "off"), an unloaded start (the whole track moves from t = 0), or a
-    model short enough that the window would integrate more than ``MAX_ACTIVE_SHARE`` of it.
+    asked so (``mode`` "off"), an unloaded start (the whole track moves from t = 0), a speed
+    near the track's critical speed, or a model short enough that the window would integrate
+    more than ``MAX_ACTIVE_SHARE`` of it.
     The solver (``integration.run``) and the cost estimate both decide here."""
     if mode == "off" or initial_state != "static_equilibrium":
+        return None
+    margin = active_margin_m(props, support_factor_min, max_speed_m_per_s)
+    if not math.isfinite(margin):
         return None
     segments = plan_segments(
         leading_position_m,
@@ -162,7 +190,7 @@ def moving_segments(
         rail_w_dof,
         sleeper_node,
         n_dofs,
-        active_margin_m(props, support_factor_min),
+        margin,
     )
     if active_share(segments, n_dofs) > MAX_ACTIVE_SHARE:
         return None

@@ -104,6 +104,7 @@ def _moving_window(res: Resolved, nodes: np.ndarray, sleeper_node: np.ndarray):
         s.initial_state,
         [r.props for r in res.regions],
         1.0,
+        float(np.max(np.abs(res.speed_m_per_s(res.step_times_s())))),
         res.leading_position_m(res.step_times_s()),
         res.vehicle.wheel_offset_m,
         nodes,

@@ -248,6 +248,7 @@ def run_segments(model: Model) -> tuple[Segment, ...] | None:
         s.initial_state,
         [r.props for r in res.regions],
         float(np.min(factor)) if factor is not None and np.size(factor) else 1.0,
+        float(np.max(np.abs(res.speed_m_per_s(model.time_s)))),
         model.leading_position_m,
         res.vehicle.wheel_offset_m,
         track.node_x_m,

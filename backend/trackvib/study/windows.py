@@ -67,6 +67,7 @@ DEFAULT_WINDOWS = 4
 MAX_WINDOW_RUN_S = 100.0
 MIN_WINDOW_M = 20.0  # the shortest own stretch (the study schema's lower bound)
 
+
 @dataclass(frozen=True)
 class Margins:
     """Rail modelled before and after a window's own stretch, m, and why (``basis``)."""
