@@ -55,7 +55,15 @@ def test_invalid_scenarios_give_field_level_reasons(client, scenario, loc_part, 
 
 
 def test_scenario_over_the_cost_limit_is_refused_with_the_estimate(client):
-    big = {**QUICK, "track_length_m": 3000, "duration_s": 100, "time_step_s": 1e-4}
+    # a million steps over the whole of 3000 m of track (with the moving window, the default,
+    # the same run integrates ~2 % of the track and is within the limit)
+    big = {
+        **QUICK,
+        "track_length_m": 3000,
+        "duration_s": 100,
+        "time_step_s": 1e-4,
+        "solver": {"moving_window": "off"},
+    }
     r = client.post("/jobs", json={"scenario": big})
     assert r.status_code == 422, r.text
     d = _detail(r)[0]
