@@ -45,6 +45,7 @@ from trackvib.service.db import (
     session_scope,
     storage_reason,
 )
+from trackvib.service.errors import RefusalError
 from trackvib.service.limit_defaults import ensure_default_limit_set
 from trackvib.service.openapi import operation_id, publish_errors
 from trackvib.service.queue import JobQueue, make_queue
@@ -217,6 +218,10 @@ def create_app(settings: Settings | None = None, queue: JobQueue | None = None) 
     @app.exception_handler(RequestValidationError)
     async def _validation(_: Request, exc: RequestValidationError) -> JSONResponse:
         return JSONResponse(status_code=422, content={"detail": _validation_detail(exc)})
+
+    @app.exception_handler(RefusalError)
+    async def _refused(_: Request, exc: RefusalError) -> JSONResponse:
+        return JSONResponse(status_code=exc.status, content={"detail": exc.detail})
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Annotated, Any
@@ -14,6 +13,7 @@ from sqlalchemy.orm import Session
 from trackvib.service.auth import store
 from trackvib.service.auth.roles import at_least
 from trackvib.service.auth.store import Principal
+from trackvib.service.errors import detail_item
 from trackvib.service.queue import JobQueue
 from trackvib.service.settings import Settings
 
@@ -123,9 +123,7 @@ def error(
     status: int, msg: str, loc: list[str | int] | None = None, type_: str = "error", **extra: Any
 ) -> HTTPException:
     """An HTTPException whose body is FastAPI-style: {"detail": [{"loc", "msg", "type"}]}."""
-    item: dict[str, Any] = {"loc": loc or [], "msg": msg, "type": type_}
-    item.update(extra)
-    return HTTPException(status_code=status, detail=[item])
+    return HTTPException(status_code=status, detail=[detail_item(msg, loc, type_, **extra)])
 
 
 def unauthorized(msg: str, type_: str) -> HTTPException:
@@ -136,34 +134,3 @@ def unauthorized(msg: str, type_: str) -> HTTPException:
 
 def not_found(what: str, ident: Any, loc: list[str | int] | None = None) -> HTTPException:
     return error(404, f"{what} {ident!s} not found", loc or ["path"], "not_found")
-
-
-def nonfinite_paths(value: Any, path: list[str | int] | None = None) -> list[list[str | int]]:
-    """Locations of NaN / Infinity numbers (Python's JSON parser accepts them; JSON does not)."""
-    path = path or []
-    if isinstance(value, float) and not math.isfinite(value):
-        return [path]
-    out: list[list[str | int]] = []
-    if isinstance(value, dict):
-        for k, v in value.items():
-            out.extend(nonfinite_paths(v, [*path, str(k)]))
-    elif isinstance(value, list):
-        for i, v in enumerate(value):
-            out.extend(nonfinite_paths(v, [*path, i]))
-    return out
-
-
-def limit_set_or_422(session: Session, name: str | None):
-    """The limit set ``name`` (default: the default set); a 422 on ``["body", "limit_set"]``
-    if there is none."""
-    from trackvib.service import crud
-
-    row = crud.get_limit_set(session, name) if name else crud.get_default_limit_set(session)
-    if row is None:
-        raise error(
-            422,
-            f"unknown limit set {name!r}" if name else "no default limit set",
-            ["body", "limit_set"],
-            "unknown_limit_set",
-        )
-    return row

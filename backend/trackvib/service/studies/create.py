@@ -6,13 +6,12 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from fastapi import HTTPException
 from sqlalchemy.orm import Session
 
 from trackvib.service import crud, solver_adapter
-from trackvib.service.api.deps import limit_set_or_422
-from trackvib.service.api.routes.scenarios import check_scenario
+from trackvib.service.errors import RefusalError, detail_item
 from trackvib.service.models import LimitSetRow, StudyRow
+from trackvib.service.request_checks import check_scenario, limit_set_or_422
 from trackvib.service.studies import inputs
 from trackvib.service.studies.schemas import StudyCreate
 
@@ -80,15 +79,11 @@ def plan(session: Session, body: StudyCreate, settings) -> Planned:
     return Planned(line, recording, study_plan, scenarios, limit_set, from_m, to_m)
 
 
-def _invalid(err: solver_adapter.ScenarioInvalidError, loc: list) -> HTTPException:
-    return HTTPException(
-        status_code=422,
-        detail=[
-            {
-                "loc": [*loc, *list(e.get("loc") or [])],
-                "msg": str(e.get("msg", "")),
-                "type": "study_error",
-            }
+def _invalid(err: solver_adapter.ScenarioInvalidError, loc: list) -> RefusalError:
+    return RefusalError(
+        422,
+        [
+            detail_item(str(e.get("msg", "")), [*loc, *list(e.get("loc") or [])], "study_error")
             for e in err.errors
         ],
     )

@@ -10,7 +10,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from trackvib.service import crud
-from trackvib.service.api.deps import error, not_found
+from trackvib.service.errors import not_found, refusal
 from trackvib.service.models import LineRow, LineVersionRow, RecordingRow
 
 
@@ -43,8 +43,8 @@ def line_version(session: Session, line_id: str, version: int | None) -> LineInp
     )
     if row is None:
         if session.get(LineRow, line_id) is None:
-            raise error(422, f"unknown line {line_id!r}", ["body", "line_id"], "unknown_line")
-        raise error(
+            raise refusal(422, f"unknown line {line_id!r}", ["body", "line_id"], "unknown_line")
+        raise refusal(
             422,
             f"line {line_id} has no version {version}",
             ["body", "line_version"],
@@ -63,7 +63,7 @@ def recording(session: Session, recording_id: int, line_id: str) -> RecordingInp
     row = session.get(RecordingRow, recording_id)
     if row is None or row.line_id != line_id:
         where = "" if row is None else f" of line {row.line_id}, not {line_id}"
-        raise error(
+        raise refusal(
             422,
             f"recording {recording_id} not found{where}",
             ["body", "recording_id"],
@@ -81,7 +81,7 @@ def recording_profile(session: Session, recording_id: int) -> tuple[np.ndarray, 
 
     profile = recordings.get_profile(session, recording_id)
     if profile is None:
-        raise error(
+        raise refusal(
             422,
             f"recording {recording_id} has no stored profile",
             ["body", "recording_id"],
@@ -98,7 +98,7 @@ def whole_sections(line: LineInput, from_m: float, to_m: float) -> tuple[float, 
     every section of the range can come out assessed. 422 if no section lies in the range."""
     inside = [s for s in line.sections if s["end_m"] > from_m and s["start_m"] < to_m]
     if not inside:
-        raise error(
+        raise refusal(
             422,
             f"no section of line {line.line_id} (version {line.version}) lies in "
             f"{from_m:g} to {to_m:g} m",

@@ -19,13 +19,12 @@ from trackvib.service.api.deps import (
     SessionDep,
     SettingsDep,
     error,
-    limit_set_or_422,
     not_found,
 )
-from trackvib.service.api.routes.scenarios import check_scenario
 from trackvib.service.jobs import lifecycle
 from trackvib.service.jobs.lifecycle import JobStatus
 from trackvib.service.models import JobRow, ResultRow
+from trackvib.service.request_checks import check_scenario, limit_set_or_422
 from trackvib.service.schemas import (
     CheckOut,
     ErrorOut,
