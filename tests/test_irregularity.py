@@ -43,6 +43,46 @@ def test_spectra_names_and_default_bands():
         assert 0 < spec.default_min_wavelength_m < spec.default_max_wavelength_m
 
 
+def test_describe_spectra_is_the_one_list_the_scenario_takes():
+    """describe_spectra() rows follow SPECTRA (order, labels, bands); the scenario's
+    ``spectrum`` accepts exactly those names."""
+    from trackvib.solver.scenario import RandomIrregularity, ScenarioError, parse_scenario
+
+    rows = irr.describe_spectra()
+    assert [r["name"] for r in rows] == list(irr.SPECTRA)
+    for r in rows:
+        spec = irr.SPECTRA[r["name"]]
+        assert set(r) == {
+            "name",
+            "label",
+            "family",
+            "default_min_wavelength_m",
+            "default_max_wavelength_m",
+        }
+        assert r["label"] == spec.label and r["label"].strip()
+        assert r["family"] == spec.family
+        assert r["default_min_wavelength_m"] == spec.default_min_wavelength_m
+        assert r["default_max_wavelength_m"] == spec.default_max_wavelength_m
+    assert [irr.SPECTRA[f"fra-{i}"].label for i in range(1, 7)] == [
+        f"US FRA class {i}" for i in range(1, 7)
+    ]
+    enum = RandomIrregularity.model_json_schema()["properties"]["spectrum"]["enum"]
+    assert enum == list(irr.SPECTRA)
+    base = {
+        "vehicle": {"type": "moving_load", "loads_kN": [100], "offsets_m": [0]},
+        "track": "zhai-2004",
+        "track_length_m": 30,
+        "speed_kmh": 50,
+        "duration_s": 0.2,
+        "time_step_s": 2e-4,
+    }
+    for name in irr.SPECTRA:
+        parse_scenario({**base, "irregularity": {"spectrum": name}})
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario({**base, "irregularity": {"spectrum": "fra-7"}})
+    assert err.value.errors[0]["loc"] == ["irregularity", "spectrum"]
+
+
 @pytest.mark.parametrize("cls", sorted(FRA_A_V_CM2))
 def test_fra_psd_spot_values(cls):
     omega = np.array([0.05, 0.8245, 1.0, 3.0])

@@ -210,6 +210,24 @@ def test_limit_sets_crud_and_rules(client):
     assert c.get("/limit-sets/crud-test").status_code == 404
 
 
+def test_presets_serve_the_solvers_spectra_in_order(make_client):
+    """GET /presets ``spectra`` is the solver's one list (irregularity.SPECTRA), for a viewer."""
+    from trackvib.solver.irregularity import SPECTRA
+
+    r = make_client(token="viewer").get("/presets")
+    assert r.status_code == 200, r.text
+    spectra = r.json()["spectra"]
+    assert [s["name"] for s in spectra] == list(SPECTRA)
+    for s in spectra:
+        spec = SPECTRA[s["name"]]
+        assert isinstance(s["label"], str) and s["label"].strip(), s
+        assert s["family"] == spec.family
+        assert s["default_min_wavelength_m"] == spec.default_min_wavelength_m
+        assert s["default_max_wavelength_m"] == spec.default_max_wavelength_m
+        assert s["default_min_wavelength_m"] < s["default_max_wavelength_m"]
+    assert len({s["label"] for s in spectra}) == len(spectra), "labels tell the spectra apart"
+
+
 def test_health_of_the_real_pool(service):
     h = service.client.get("/health").json()
     assert h["status"] == "ok" and h["workers_alive"] == 2 and h["database"] == "ok"

@@ -104,12 +104,18 @@ def model_version() -> str:
 
 
 def spectrum_names() -> tuple[str, ...]:
-    """The irregularity spectra the solver knows (its ``SpectrumName``)."""
-    from typing import get_args
+    """The names of the irregularity spectra the solver knows (``irregularity.SPECTRA``)."""
+    from trackvib.solver.irregularity import SPECTRA
 
-    from trackvib.solver.scenario import SpectrumName
+    return tuple(SPECTRA)
 
-    return get_args(SpectrumName)
+
+def spectra() -> list[dict[str, Any]]:
+    """The solver's irregularity spectra: ``{"name", "label", "family",
+    "default_min_wavelength_m", "default_max_wavelength_m"}`` each, in the solver's order."""
+    from trackvib.solver.irregularity import describe_spectra
+
+    return describe_spectra()
 
 
 def plan_study(

@@ -84,6 +84,7 @@ class Spectrum:
     """
 
     name: str
+    label: str
     family: Literal["fra", "german"]
     a_v: float
     omega_c_rad_per_m: float
@@ -106,6 +107,7 @@ SPECTRA: Mapping[str, Spectrum] = MappingProxyType(
         **{
             f"fra-{cls}": Spectrum(
                 name=f"fra-{cls}",
+                label=f"US FRA class {cls}",
                 family="fra",
                 a_v=a_v,
                 omega_c_rad_per_m=0.8245,
@@ -117,6 +119,7 @@ SPECTRA: Mapping[str, Spectrum] = MappingProxyType(
         },
         "german-low": Spectrum(
             name="german-low",
+            label="German (ERRI) low disturbance",
             family="german",
             a_v=4.032e-7,
             omega_c_rad_per_m=0.8246,
@@ -124,6 +127,7 @@ SPECTRA: Mapping[str, Spectrum] = MappingProxyType(
         ),
         "german-high": Spectrum(
             name="german-high",
+            label="German (ERRI) high disturbance",
             family="german",
             a_v=1.080e-6,
             omega_c_rad_per_m=0.8246,
@@ -131,7 +135,25 @@ SPECTRA: Mapping[str, Spectrum] = MappingProxyType(
         ),
     }
 )
-"""FRA classes 1-6 (class 6 is the best track) and the German low/high disturbance spectra."""
+"""FRA classes 1-6 (class 6 is the best track) and the German low/high disturbance spectra.
+
+The one list of spectra: the scenario's ``spectrum`` names, the service's ``GET /presets``
+``spectra`` and the dashboard's spectrum selects all come from it (:func:`describe_spectra`)."""
+
+
+def describe_spectra() -> list[dict[str, str | float]]:
+    """The spectra as JSON-ready rows in :data:`SPECTRA` order: ``name``, human ``label``,
+    ``family`` and the default wavelength band [m]."""
+    return [
+        {
+            "name": s.name,
+            "label": s.label,
+            "family": s.family,
+            "default_min_wavelength_m": s.default_min_wavelength_m,
+            "default_max_wavelength_m": s.default_max_wavelength_m,
+        }
+        for s in SPECTRA.values()
+    ]
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,7 @@ from .defects import (
 )
 from .errors import ScenarioError
 from .fields import Finite, NonNegative, Positive, Strict
+from .irregularity import SPECTRA
 from .presets import TRACK_PRESETS, VEHICLE_PRESETS, track_preset, vehicle_preset
 
 # The defect models live in solver/defects/ (one module per type); re-exported here.
@@ -258,9 +259,8 @@ VehicleSpec = Annotated[
 
 
 # --------------------------------------------------------------------------- excitation
-SpectrumName = Literal[
-    "fra-1", "fra-2", "fra-3", "fra-4", "fra-5", "fra-6", "german-low", "german-high"
-]
+# The names of solver/irregularity.py SPECTRA (the one list of spectra), in its order.
+SpectrumName = Literal[tuple(SPECTRA)]  # type: ignore[valid-type]
 
 
 class RandomIrregularity(Strict):

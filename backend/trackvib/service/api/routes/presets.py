@@ -13,10 +13,17 @@ from trackvib.service.schemas import LimitSetOut
 router = APIRouter(tags=["presets"], dependencies=AS_VIEWER)
 
 
-@router.get("/presets", summary="Vehicle and track presets (with parameters) and limit sets")
+@router.get(
+    "/presets",
+    summary="Vehicle and track presets (with parameters), irregularity spectra and limit sets",
+)
 def get_presets(session: SessionDep) -> dict[str, Any]:
+    """``vehicles`` and ``tracks`` (name -> description, source, parameters), ``spectra``
+    (``[{"name", "label", "family", "default_min_wavelength_m", "default_max_wavelength_m"}]``
+    in the solver's order) and ``limit_sets``."""
     try:
         data = solver_adapter.presets()
+        spectra = solver_adapter.spectra()
     except Exception as err:
         raise error(
             503,
@@ -29,5 +36,6 @@ def get_presets(session: SessionDep) -> dict[str, Any]:
     return {
         "vehicles": data.get("vehicles", {}),
         "tracks": data.get("tracks", {}),
+        "spectra": spectra,
         "limit_sets": [LimitSetOut.model_validate(r) for r in rows],
     }
