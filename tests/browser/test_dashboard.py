@@ -122,10 +122,19 @@ def test_scenario_form_to_result(page, server, artifacts):
 
     # a random irregularity from the German low-disturbance spectrum
     page.check("[data-testid=in-irregularity-enabled]")
+    served = server.api.get("/presets").json()["spectra"]  # the solver's list, in its order
+    options = page.eval_on_selector_all(
+        "[data-testid=in-irr-spectrum] option", "os => os.map(o => [o.value, o.textContent])"
+    )
+    assert options == [[s["name"], s["label"]] for s in served] and len(options) >= 2
+    assert page.locator("[data-testid=spectra-unavailable]").count() == 0
     page.select_option("[data-testid=in-irr-spectrum]", "german-low")
     page.fill("[data-testid=in-irr-seed]", "7")
     page.fill("[data-testid=in-irr-min-wl]", "1")
     page.fill("[data-testid=in-irr-max-wl]", "30")
+    page.locator("[data-testid=irregularity-fieldset]").screenshot(
+        path=str(artifacts / "scenario-irregularity.png")
+    )
 
     # a bad value first: the service's field-level error appears next to the field
     page.fill("[data-testid=in-duration]", "-0.5")
@@ -459,3 +468,32 @@ def test_error_state_and_retry(page, server):
     provoked = [e for e in log.errors if "status of 503" in e]
     assert len(provoked) == 1
     log.errors[:] = [e for e in log.errors if e not in provoked]
+
+
+def test_spectrum_select_says_when_the_service_lists_no_spectra(page, server, artifacts):
+    """A presets answer without ``spectra`` (a service from before they were served): the
+    spectrum select keeps the current spectrum only and a note says why, never an empty list.
+    The answer is the real service's with that one key dropped."""
+
+    def without_spectra(route):
+        real = route.fetch()
+        body = real.json()
+        assert body.pop("spectra")  # the real answer has them
+        route.fulfill(response=real, body=json.dumps(body))
+
+    page.route("**/api/v1/presets", without_spectra)
+    page.goto(server.url + "/#/new")
+    page.wait_for_selector("[data-testid=in-vehicle-preset]")
+    page.click("[data-testid=reset-form]")
+    page.check("[data-testid=in-irregularity-enabled]")
+    note = page.locator("[data-testid=spectra-unavailable]")
+    note.wait_for()
+    assert "spectra" in note.inner_text()
+    options = page.eval_on_selector_all(
+        "[data-testid=in-irr-spectrum] option", "os => os.map(o => o.value)"
+    )
+    assert options == [page.input_value("[data-testid=in-irr-spectrum]")] and options[0]
+    page.locator("[data-testid=irregularity-fieldset]").screenshot(
+        path=str(artifacts / "scenario-spectra-unavailable.png")
+    )
+    page.unroute("**/api/v1/presets")

@@ -37,6 +37,16 @@ def test_study_form_estimate_submit_progress_and_line_view(page, server, artifac
     assert page.input_value("select[data-testid=study-line]") == "BLS"
     assert page.input_value("input[data-testid=study-from]") == "0+000"
     assert page.input_value("input[data-testid=study-to]") == "0+120"
+    # a random PSD: the spectrum select lists the service's spectra (GET /presets), in order
+    page.select_option("select[data-testid=study-source]", "psd")
+    served = server.api.get("/presets").json()["spectra"]
+    options = page.eval_on_selector_all(
+        "select[data-testid=study-spectrum] option", "os => os.map(o => [o.value, o.textContent])"
+    )
+    assert options == [[s["name"], s["label"]] for s in served] and len(options) >= 2
+    assert page.input_value("select[data-testid=study-spectrum]") == "fra-5"
+    assert page.locator("[data-testid=spectra-unavailable]").count() == 0
+    shot(page, artifacts / "study-form-spectrum.png")
     page.select_option("select[data-testid=study-source]", "none")
 
     # a run added, then removed again

@@ -34,7 +34,7 @@ async function renderForm(main, params) {
   }
   const limitSets = (presets.limit_sets || []).map((s) => (typeof s === 'string' ? s : s.name));
   clear(box).appendChild(studyFormView({
-    lines, line, recordings, vehicles: Object.keys(presets.vehicles || {}), limitSets,
+    lines, line, recordings, vehicles: Object.keys(presets.vehicles || {}), limitSets, presets,
     onLine: (id) => { location.hash = `#/studies/new${id ? `?line=${encodeURIComponent(id)}` : ''}`; },
     onSubmitted: (s) => { location.hash = `#/studies/${s.id}`; },
   }));

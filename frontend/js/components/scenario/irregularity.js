@@ -1,15 +1,18 @@
-// The vertical profile irregularity: random from a spectrum, or a measured CSV.
+// The vertical profile irregularity: random from a spectrum (the solver's spectra, served in
+// GET /presets "spectra"), or a measured CSV.
 import { el, field } from '../../ui.js';
+import { spectrumOptions, spectrumByName } from '../../state/spectra.js';
 
-// The spectra the solver knows (solver/irregularity.py).
-export const SPECTRA = [
-  ['fra-1', 'US FRA class 1'], ['fra-2', 'US FRA class 2'], ['fra-3', 'US FRA class 3'],
-  ['fra-4', 'US FRA class 4'], ['fra-5', 'US FRA class 5'], ['fra-6', 'US FRA class 6'],
-  ['german-low', 'German (ERRI) low disturbance'], ['german-high', 'German (ERRI) high disturbance'],
-];
+/** A note when the service listed no spectra (the select then offers the current one only). */
+export function spectraUnavailable(unavailable) {
+  return unavailable
+    ? el('div.warn-box.small', { 'data-testid': 'spectra-unavailable' },
+      'The irregularity spectra could not be read from the service (GET /presets has no "spectra"): only the current spectrum can be chosen.')
+    : null;
+}
 
 export function irregularityFieldset(ctx) {
-  const { st, renderForm, bind } = ctx;
+  const { st, presets, renderForm, bind } = ctx;
   const irr = st.irregularity;
   const fs = el('fieldset', { 'data-testid': 'irregularity-fieldset' }, el('legend', 'Track irregularity (vertical profile)'));
   fs.appendChild(field({ type: 'checkbox', label: 'Add a vertical profile irregularity (the same rail under every wheel)', path: 'irregularity', testid: 'in-irregularity-enabled', value: irr.enabled, onInput: (v) => { irr.enabled = v; renderForm(); } }));
@@ -31,13 +34,18 @@ export function irregularityFieldset(ctx) {
       type: 'textarea', label: 'Profile: "x_m,z_mm" rows, z positive downward, inside the track', path: 'irregularity.profile_csv', testid: 'in-irr-csv',
     })));
   } else {
+    const { options, unavailable } = spectrumOptions(presets, irr.spectrum);
+    const spec = spectrumByName(presets, irr.spectrum);
+    const band = (key) => (spec && typeof spec[key] === 'number' ? `spectrum default (${spec[key]})` : 'spectrum default');
     fs.appendChild(el('div.fields', kind,
-      bind(irr, 'spectrum', { type: 'select', label: 'Spectrum', path: 'irregularity.spectrum', testid: 'in-irr-spectrum', options: SPECTRA }),
+      bind(irr, 'spectrum', { type: 'select', label: 'Spectrum', path: 'irregularity.spectrum', testid: 'in-irr-spectrum', options, rerender: true }),
       bind(irr, 'seed', { type: 'number', label: 'Seed', path: 'irregularity.seed', testid: 'in-irr-seed' }),
-      bind(irr, 'min_wavelength_m', { type: 'number', label: 'Min. wavelength', unit: 'm', path: 'irregularity.min_wavelength_m', testid: 'in-irr-min-wl', placeholder: 'spectrum default' }),
-      bind(irr, 'max_wavelength_m', { type: 'number', label: 'Max. wavelength', unit: 'm', path: 'irregularity.max_wavelength_m', testid: 'in-irr-max-wl', placeholder: 'spectrum default' }),
+      bind(irr, 'min_wavelength_m', { type: 'number', label: 'Min. wavelength', unit: 'm', path: 'irregularity.min_wavelength_m', testid: 'in-irr-min-wl', placeholder: band('default_min_wavelength_m') }),
+      bind(irr, 'max_wavelength_m', { type: 'number', label: 'Max. wavelength', unit: 'm', path: 'irregularity.max_wavelength_m', testid: 'in-irr-max-wl', placeholder: band('default_max_wavelength_m') }),
       scale,
     ));
+    const note = spectraUnavailable(unavailable);
+    if (note) fs.appendChild(note);
   }
   return fs;
 }

@@ -6,10 +6,12 @@ import { el, clear, field, debounce } from '../../ui.js';
 import { studyForm, studyBody, newRun, studyFieldKeys, estimateText } from '../../state/study.js';
 import { placeErrors } from '../../state/lines.js';
 import { formatRange } from '../../state/chainage.js';
-import { SPECTRA } from '../scenario/irregularity.js';
+import { spectrumOptions } from '../../state/spectra.js';
+import { spectraUnavailable } from '../scenario/irregularity.js';
 
-/** opts: {lines, line, recordings, vehicles: names, limitSets: names, onLine(lineId), onSubmitted(study)} */
-export function studyFormView({ lines, line, recordings, vehicles, limitSets, onLine, onSubmitted }) {
+/** opts: {lines, line, recordings, vehicles: names, limitSets: names, presets: the GET /presets
+ * answer (its "spectra" fill the spectrum select), onLine(lineId), onSubmitted(study)} */
+export function studyFormView({ lines, line, recordings, vehicles, limitSets, presets, onLine, onSubmitted }) {
   const st = studyForm(line, recordings);
   if (limitSets.length && !limitSets.includes(st.limit_set)) st.limit_set = limitSets[0];
   if (vehicles.length && !vehicles.includes(st.runs[0].vehicle)) st.runs[0].vehicle = vehicles[0];
@@ -93,8 +95,11 @@ export function studyFormView({ lines, line, recordings, vehicles, limitSets, on
       options: [...recordings.map((r) => [String(r.id), `${r.id}: ${r.name} (${r.recorded_on}, ${formatRange(r.from_m, r.to_m)})`]), ['psd', 'random, from a spectrum (PSD)'], ['none', 'none (smooth track)']],
     }));
     if (st.source === 'psd') {
-      srcBox.appendChild(bind('spectrum', { type: 'select', label: 'Spectrum (class)', testid: 'study-spectrum', errKey: 'irregularity', options: SPECTRA }));
+      const { options, unavailable } = spectrumOptions(presets, st.spectrum);
+      srcBox.appendChild(bind('spectrum', { type: 'select', label: 'Spectrum (class)', testid: 'study-spectrum', errKey: 'irregularity', options }));
       srcBox.appendChild(bind('seed', { type: 'number', label: 'Seed', testid: 'study-seed', errKey: 'irregularity.seed' }));
+      const note = spectraUnavailable(unavailable);
+      if (note) srcBox.appendChild(note);
     }
   }
   function draw() { drawSource(); }
