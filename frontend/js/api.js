@@ -175,9 +175,9 @@ export const api = {
   deleteStudy: (id) => request('DELETE', `/studies/${enc(id)}`),
   // settlement forecast and maintenance plan (issue 13)
   forecastStudy: (id) => request('GET', `/studies/${enc(id)}`),
-  forecastStudySections: (id) => request('GET', `/studies/${enc(id)}/sections`),
   forecastModels: () => request('GET', '/forecast-models'),
   createForecast: (studyId, body) => request('POST', `/studies/${enc(studyId)}/forecast`, body),
+  forecastTraffic: (body) => request('POST', '/forecasts/traffic', body),
   forecast: (id) => request('GET', `/forecasts/${enc(id)}`),
   forecastProfiles: (id) => request('GET', `/forecasts/${enc(id)}/profiles`),
   forecasts: (params) => request('GET', `/forecasts${qs(params)}`),

@@ -2,24 +2,47 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import {
-  mgtPerYear, axleLoads, defaultTraffic, trafficBody, levelAt, timelineSpans, valueAt, profileAt,
+  defaultTraffic, trafficBody, trafficFigures, trafficErrors, levelAt, timelineSpans, valueAt, profileAt,
 } from '../js/state/forecast.js';
 
 const LEVELS = ['alert', 'intervention', 'immediate_action'];
 
-test('MGT per year: trains x 365 x axles x axle load / g / 1e6', () => {
-  const expected = (40 * 365 * 32 * 160) / 9.80665 / 1e6;
-  assert.ok(Math.abs(mgtPerYear({ trains_per_day: 40, axles_per_train: 32 }, 160) - expected) < 1e-12);
-  assert.equal(mgtPerYear({ trains_per_day: 0, axles_per_train: 32 }, 160), null);
-  assert.equal(mgtPerYear({ trains_per_day: 4, axles_per_train: 32 }, null), null);
+test('the figures are read from the POST /forecasts/traffic answer, per run', () => {
+  const answer = {
+    study_id: 4,
+    axle_load_kN: [122.5, null, 160],
+    items: [{ run: 2, mgt_per_year: 7.5 }, { run: 0, mgt_per_year: 1.25 }],
+    mgt_per_year: 8.75,
+  };
+  assert.deepEqual(trafficFigures(answer, 3), { axleLoad: [122.5, null, 160], mgt: [1.25, null, 7.5], total: 8.75 });
+  assert.deepEqual(trafficFigures(null, 2), { axleLoad: [null, null], mgt: [null, null], total: null });
 });
 
-test('axle loads are twice the largest static wheel load of each run', () => {
-  const secs = [
-    { runs: [{ run: 0, max_static_wheel_load_kN: 60 }, { run: 1, max_static_wheel_load_kN: 80 }] },
-    { runs: [{ run: 0, max_static_wheel_load_kN: 61 }] },
+test('a 422 on the traffic lands on the run it names, the rest apart', () => {
+  const sent = [{ run: 1, trains_per_day: 0, axles_per_train: 4 }, { run: 3, trains_per_day: 2, axles_per_train: null }];
+  const { rows, rest } = trafficErrors([
+    { loc: ['body', 'traffic', 0, 'trains_per_day'], msg: 'Input should be greater than 0' },
+    { loc: ['body', 'traffic', 1, 'axles_per_train'], msg: 'Input should be a valid integer' },
+    { loc: ['body', 'traffic', 1, 'run'], msg: 'Value error, run must be an index' },
+    { loc: ['body', 'study_id'], msg: 'study 9 not found' },
+  ], sent);
+  assert.deepEqual([...rows.keys()], [1, 3]);
+  assert.deepEqual(rows.get(1).get('trains_per_day'), ['Input should be greater than 0']);
+  assert.deepEqual(rows.get(3).get('axles_per_train'), ['Input should be a valid integer']);
+  assert.deepEqual(rows.get(3).get('run'), ['run must be an index']);
+  assert.deepEqual(rest, ['study_id: study 9 not found']);
+});
+
+test('the traffic body: used rows, numbers read with a decimal comma, null where none', () => {
+  const rows = [
+    { run: 0, trains_per_day: '12,5', axles_per_train: '8', use: true },
+    { run: 1, trains_per_day: '3', axles_per_train: '4', use: false },
+    { run: 2, trains_per_day: 'many', axles_per_train: '', use: true },
   ];
-  assert.deepEqual(axleLoads(secs, 3), [122, 160, null]);
+  assert.deepEqual(trafficBody(rows), [
+    { run: 0, trains_per_day: 12.5, axles_per_train: 8 },
+    { run: 2, trains_per_day: null, axles_per_train: null },
+  ]);
 });
 
 test('traffic rows start from the study traffic, else one per run', () => {

@@ -70,8 +70,6 @@ def _paths(page, div_id: str) -> int:
 def test_forecast_from_the_form_then_the_plan_in_order(page, server, artifacts):
     SHOTS.mkdir(parents=True, exist_ok=True)
     study = _study(server)
-    secs = server.api.get(f"/studies/{study['id']}/sections").json()["items"]
-    wheel = max(r["max_static_wheel_load_kN"] for s in secs for r in s["runs"])
 
     page.goto(server.url + f"/#/studies/{study['id']}/forecast")
     page.wait_for_selector("[data-testid=forecast-form]")
@@ -84,10 +82,38 @@ def test_forecast_from_the_form_then_the_plan_in_order(page, server, artifacts):
     page.press("[data-testid=traffic-trains-0]", "Tab")
     page.fill("[data-testid=traffic-axles-0]", "32")
     page.press("[data-testid=traffic-axles-0]", "Tab")
-    expected_mgt = 60 * 365 * 32 * 2 * wheel / 9.80665 / 1e6
-    shown = float(page.inner_text("[data-testid=traffic-mgt-0]"))
-    assert shown == pytest.approx(expected_mgt, abs=0.006)
+    # the MGT shown is the service's answer for these rows (POST /forecasts/traffic)
+    page.wait_for_selector("[data-testid=forecast-mgt-total][data-state=ok]")
+    served = server.api.post(
+        "/forecasts/traffic",
+        json={
+            "study_id": study["id"],
+            "traffic": [{"run": 0, "trains_per_day": 60, "axles_per_train": 32}],
+        },
+    ).json()
+    mgt = served["items"][0]["mgt_per_year"]
+    assert float(page.get_attribute("[data-testid=traffic-mgt-0]", "data-mgt")) == mgt
+    assert page.inner_text("[data-testid=traffic-mgt-0]") == f"{mgt:.2f}"
+    assert page.inner_text("[data-testid=traffic-load-0]") == f"{served['axle_load_kN'][0]:.1f}"
+    total = page.inner_text("[data-testid=forecast-mgt-total]")
+    assert total.startswith(f"{served['mgt_per_year']:.2f} MGT per year"), total
     shot(page, SHOTS / "forecast-form.png", full_page=True)
+    shot(page, artifacts / "forecast-form.png", full_page=True)
+    # a bad row: the service's reason on the row, no figure
+    page.fill("[data-testid=traffic-axles-0]", "0")
+    page.wait_for_selector("[data-testid=forecast-mgt-total][data-state=error]")
+    assert page.is_visible("[data-testid=traffic-error-0]")
+    assert "axles_per_train" in page.inner_text("[data-testid=traffic-error-0]")
+    assert "invalid" in page.get_attribute("[data-testid=traffic-axles-0]", "class")
+    assert page.inner_text("[data-testid=traffic-mgt-0]") == "—"
+    # the console lines this provoked on purpose: Chromium's log of the 422
+    log = page.console_log
+    provoked = [e for e in log.errors if "status of 422" in e and "/forecasts/traffic" in e]
+    assert len(provoked) == 1
+    log.errors[:] = [e for e in log.errors if e not in provoked]
+    page.fill("[data-testid=traffic-axles-0]", "32")
+    page.wait_for_selector("[data-testid=forecast-mgt-total][data-state=ok]")
+    assert page.inner_text("[data-testid=traffic-mgt-0]") == f"{mgt:.2f}"
     page.click("[data-testid=forecast-submit]")
 
     page.wait_for_selector("[data-testid=forecast-title]")

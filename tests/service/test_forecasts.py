@@ -331,6 +331,83 @@ def test_unfinished_study_is_409_and_unknown_ids_404(world):
     assert c.get("/lines/NOPE/plan").status_code == 404
 
 
+def test_traffic_route_answers_the_packages_figures_for_a_viewer(world, li_selig):
+    """POST /forecasts/traffic: per entry and in total, what trackvib.forecast.traffic gives
+    for the study's axle loads (2 x the run's static wheel load, read from its sections here),
+    and the total is the MGT per year the forecast of that traffic stored."""
+    from trackvib.forecast.traffic import annual_traffic, parse_traffic, total_mgt_per_year
+
+    svc, study, _ = world
+    viewer = bearer(make_token(f"sqlite:///{svc.db_path}", "fc-traffic-viewer", "viewer"))
+    secs = svc.client.get(f"/studies/{study['id']}/sections").json()["items"]
+    wheel_kN = max(
+        r["max_static_wheel_load_kN"]
+        for s in secs
+        for r in s["runs"]
+        if r.get("max_static_wheel_load_kN")
+    )
+    for traffic in (TRAFFIC, [{"run": 0, "trains_per_day": 12.5, "axles_per_train": 4}]):
+        r = svc.client.post(
+            "/forecasts/traffic",
+            headers=viewer,
+            json={"study_id": study["id"], "traffic": traffic},
+        )
+        assert r.status_code == 200, r.text
+        got = r.json()
+        expected = annual_traffic(parse_traffic(traffic, len(RUNS)), [2 * wheel_kN])
+        assert got["study_id"] == study["id"]
+        assert got["axle_load_kN"] == [pytest.approx(2 * wheel_kN, rel=1e-12)]
+        assert len(got["items"]) == len(expected)
+        for item, ref in zip(got["items"], expected, strict=True):
+            assert set(item) == set(ref.to_dict())
+            for key, value in ref.to_dict().items():
+                assert item[key] == pytest.approx(value, rel=1e-12), key
+        assert got["mgt_per_year"] == pytest.approx(total_mgt_per_year(expected), rel=1e-12)
+        # by hand: trains/day x 365 x axles x axle load / g / 1e6
+        t = traffic[0]
+        hand = t["trains_per_day"] * 365 * t["axles_per_train"] * 2 * wheel_kN / 9.80665 / 1e6
+        assert got["mgt_per_year"] == pytest.approx(hand, rel=1e-9)
+        if traffic is TRAFFIC:  # the forecast of this traffic stored it (to 6 decimals)
+            assert round(got["mgt_per_year"], 6) == li_selig["mgt_per_year"]
+
+
+@pytest.mark.parametrize(
+    ("body", "status", "loc"),
+    [
+        ({"traffic": [{"run": 0, "trains_per_day": 0, "axles_per_train": 32}]}, 422,
+         ["body", "traffic", 0, "trains_per_day"]),
+        ({"traffic": [{"run": 0, "trains_per_day": 10, "axles_per_train": 0}]}, 422,
+         ["body", "traffic", 0, "axles_per_train"]),
+        ({"traffic": [{"run": 3, "trains_per_day": 10, "axles_per_train": 8}]}, 422,
+         ["body", "traffic", 0, "run"]),
+        ({"traffic": [TRAFFIC[0], TRAFFIC[0]]}, 422, ["body", "traffic", 1, "run"]),
+        ({"traffic": [{**TRAFFIC[0], "colour": "red"}]}, 422, ["body", "traffic", 0, "colour"]),
+        ({}, 422, ["body", "traffic"]),  # none in the request, none on the study
+        ({"study_id": 999_999, "traffic": TRAFFIC}, 404, ["body", "study_id"]),
+        ({"study_id": None, "traffic": TRAFFIC}, 422, ["body", "study_id"]),
+    ],
+)  # fmt: skip
+def test_traffic_route_refuses_bad_rows_naming_the_field(world, body, status, loc):
+    svc, study, _ = world
+    r = svc.client.post("/forecasts/traffic", json={"study_id": study["id"], **body})
+    assert r.status_code == status, r.text
+    detail = r.json()["detail"]
+    assert detail[0]["loc"] == loc, detail
+    assert detail[0]["msg"], detail
+
+
+def test_traffic_route_needs_a_succeeded_study(world):
+    svc, _, _ = world
+    c = svc.client
+    r = c.post("/studies", json={"line_id": LINE_ID, "from_m": 0, "to_m": 300, "runs": RUNS})
+    assert r.status_code == 202
+    sid = r.json()["id"]
+    f = c.post("/forecasts/traffic", json={"study_id": sid, "traffic": TRAFFIC})
+    c.post(f"/studies/{sid}/cancel")
+    assert f.status_code == 409, f.text
+    assert f.json()["detail"][0]["loc"] == ["body", "study_id"]
+
+
 def test_viewer_reads_but_cannot_forecast_and_the_write_is_audited(world, li_selig):
     svc, study, _ = world
     viewer = bearer(make_token(f"sqlite:///{svc.db_path}", "fc-viewer", "viewer"))

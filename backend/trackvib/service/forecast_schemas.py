@@ -31,6 +31,50 @@ class ForecastCreate(BaseModel):
     )
 
 
+class TrafficPreviewIn(BaseModel):
+    """The traffic of a forecast of a study, to see its tonnage before the forecast is run."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "study_id": 1,
+                    "traffic": [{"run": 0, "trains_per_day": 40, "axles_per_train": 32}],
+                }
+            ]
+        },
+    )
+
+    study_id: int = Field(ge=1, le=2**63 - 1, description="A succeeded study")
+    traffic: list[TrafficIn] | None = Field(
+        None,
+        max_length=100,
+        description="Per run, as POST /studies/{id}/forecast takes it; "
+        "default the study's own traffic",
+    )
+
+
+class RunTrafficOut(BaseModel):
+    run: int
+    trains_per_day: float
+    axles_per_train: int
+    axle_load_kN: float = Field(description="2 x the run's static wheel load")
+    passages_per_year: float = Field(description="trains per year (365 days)")
+    cycles_per_year: float = Field(description="axles per year: load cycles of each sleeper")
+    train_mass_t: float = Field(description="axle load x axles / g, tonnes")
+    mgt_per_year: float = Field(description="million gross tonnes per year")
+
+
+class TrafficPreviewOut(BaseModel):
+    study_id: int
+    axle_load_kN: list[float | None] = Field(
+        description="Per run of the study (null: the run has no static wheel load)"
+    )
+    items: list[RunTrafficOut] = Field(description="One per traffic entry, in its order")
+    mgt_per_year: float = Field(description="All entries together, the figure a forecast stores")
+
+
 class ForecastSummary(BaseModel):
     id: int
     study_id: int

@@ -75,6 +75,14 @@ def check_request(
         raise ForecastInputError(
             [{"loc": ["body", "years"], "msg": f"years must be > 0 and <= {MAX_YEARS:g}"}]
         )
+    return list(traffic_used(study, traffic)[0])
+
+
+def traffic_used(
+    study: StudyRow, traffic: list | None
+) -> tuple[list[dict[str, Any]], tuple[fc.TrafficEntry, ...]]:
+    """The request's traffic, else the study's own, as given and as checked against the
+    study's runs. ForecastInputError with loc in the body."""
     used = traffic if traffic is not None else study.traffic
     if not used:
         raise ForecastInputError(
@@ -87,10 +95,39 @@ def check_request(
             ]
         )
     try:
-        fc.parse_traffic(used, len(study.runs))
+        entries = fc.parse_traffic(used, len(study.runs))
     except fc.ForecastError as err:
         raise _body_errors(err) from None
-    return list(used)
+    return list(used), entries
+
+
+def traffic_preview(study: StudyRow, traffic: list | None) -> dict[str, Any]:
+    """The yearly traffic a forecast of ``study`` would take from ``traffic`` (else the
+    study's own): the axle load of each run and, per entry, passages, load cycles, train mass
+    and MGT per year, with the total (the same functions and axle loads as :func:`compute`,
+    so the figure is the one a forecast stores). ForecastInputError with loc in the body; a
+    run without a static wheel load is an error of the study (``loc`` ``["body",
+    "study_id"]``)."""
+    _, entries = traffic_used(study, traffic)
+    loads = axle_loads_kN(study)
+    missing = sorted({e.run for e in entries if not loads[e.run] > 0})
+    if missing:
+        raise ForecastInputError(
+            [
+                {
+                    "loc": ["body", "study_id"],
+                    "msg": f"study {study.id} has no static wheel load for run(s) "
+                    f"{', '.join(map(str, missing))}: its sections are not assessed",
+                }
+            ]
+        )
+    yearly = fc.annual_traffic(entries, loads)
+    return {
+        "study_id": study.id,
+        "axle_load_kN": [q if q > 0 else None for q in loads],
+        "items": [t.to_dict() for t in yearly],
+        "mgt_per_year": fc.total_mgt_per_year(yearly),
+    }
 
 
 def _under(err: fc.ForecastError, field: str) -> fc.ForecastError:

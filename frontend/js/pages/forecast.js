@@ -3,11 +3,11 @@
 // SD growth against the limit set's levels, measured against modelled, and a time slider that
 // redraws the settlement along the chainage).
 import { api, items } from '../api.js';
-import { el, clear, fmt, fmtFixed, fmtTime, errorBox, loading, levels, statusBadge, toast, LEVEL_TEXT, levelBadge } from '../ui.js';
+import { el, clear, fmt, fmtFixed, fmtTime, errorBox, loading, levels, statusBadge, toast, LEVEL_TEXT, levelBadge, debounce } from '../ui.js';
 import { can, needsRoleNote } from '../auth.js';
 import { loadQuantities } from '../catalog.js';
 import { newPlot, purge, baseLayout, axis, limitTraces, sectionBands, PALETTE } from '../components/plots.js';
-import { axleLoads, defaultTraffic, mgtPerYear, trafficBody, levelAt, profileAt } from '../state/forecast.js';
+import { defaultTraffic, trafficBody, trafficFigures, trafficErrors, levelAt, profileAt } from '../state/forecast.js';
 
 async function levelsLoaded() {
   try { await loadQuantities(); } catch (err) { console.warn('levels: GET /quantities failed', err); }
@@ -18,11 +18,9 @@ async function levelsLoaded() {
 export async function renderForm(main, params) {
   const sid = params.id;
   main.appendChild(loading(`Loading study ${sid}…`));
-  let study; let secs; let models;
+  let study; let models;
   try {
-    [study, secs, models] = await Promise.all([
-      api.forecastStudy(sid), api.forecastStudySections(sid), api.forecastModels(),
-    ]);
+    [study, models] = await Promise.all([api.forecastStudy(sid), api.forecastModels()]);
   } catch (err) {
     clear(main).appendChild(errorBox(err, `Could not load study ${sid} or the forecast models`));
     return null;
@@ -30,7 +28,6 @@ export async function renderForm(main, params) {
   clear(main);
   const modelList = items(models);
   const runs = study.runs || [];
-  const loads = axleLoads(items(secs), runs.length);
   const rows = defaultTraffic(study);
   main.appendChild(el('div.page-head', el('div',
     el('h1', { 'data-testid': 'forecast-form-title' }, `Forecast of study ${study.id}`),
@@ -74,28 +71,66 @@ export async function renderForm(main, params) {
   modelSel.addEventListener('change', showModel);
   const years = el('input', { id: 'fc-years', type: 'text', inputmode: 'decimal', value: '10', 'data-testid': 'forecast-years' });
   const tbody = el('tbody');
-  const total = el('span', { 'data-testid': 'forecast-mgt-total' });
-  const drawRows = () => {
-    clear(tbody);
-    let sum = 0;
-    rows.forEach((row, r) => {
-      const run = runs[r] || {};
-      const mgt = row.use ? mgtPerYear(row, loads[r]) : null;
-      if (mgt) sum += mgt;
-      const use = el('input', { type: 'checkbox', checked: row.use, 'data-testid': `traffic-use-${r}`, 'aria-label': `use run ${r}` });
-      use.addEventListener('change', () => { row.use = use.checked; drawRows(); });
-      const tpd = el('input', { type: 'text', inputmode: 'decimal', value: String(row.trains_per_day), 'data-testid': `traffic-trains-${r}`, 'aria-label': `trains per day, run ${r}` });
-      tpd.addEventListener('change', () => { row.trains_per_day = tpd.value.replace(',', '.'); drawRows(); });
-      const apt = el('input', { type: 'text', inputmode: 'numeric', value: String(row.axles_per_train), 'data-testid': `traffic-axles-${r}`, 'aria-label': `axles per train, run ${r}` });
-      apt.addEventListener('change', () => { row.axles_per_train = apt.value; drawRows(); });
-      tbody.appendChild(el('tr', { 'data-testid': `traffic-row-${r}` },
-        el('td', use), el('td', `${r}: ${run.vehicle || '?'} at ${fmt(run.speed_kmh)} km/h`),
-        el('td', tpd), el('td', apt), el('td.num', loads[r] ? fmtFixed(loads[r], 1) : '—'),
-        el('td.num', { 'data-testid': `traffic-mgt-${r}` }, mgt === null ? '—' : fmtFixed(mgt, 2))));
+  // The axle loads and the MGT are the service's (POST /forecasts/traffic), asked again as the
+  // rows change: `data-state` on the total is "pending" until the answer to the current rows.
+  const total = el('span', { 'data-testid': 'forecast-mgt-total', 'data-state': 'pending' }, 'Asking the service for the tonnage…');
+  const cells = rows.map((row, r) => {
+    const run = runs[r] || {};
+    const use = el('input', { type: 'checkbox', checked: row.use, 'data-testid': `traffic-use-${r}`, 'aria-label': `use run ${r}` });
+    const tpd = el('input', { type: 'text', inputmode: 'decimal', value: String(row.trains_per_day), 'data-testid': `traffic-trains-${r}`, 'aria-label': `trains per day, run ${r}` });
+    const apt = el('input', { type: 'text', inputmode: 'numeric', value: String(row.axles_per_train), 'data-testid': `traffic-axles-${r}`, 'aria-label': `axles per train, run ${r}` });
+    const err = el('div.field-error.hidden', { 'data-testid': `traffic-error-${r}` });
+    const load = el('td.num', { 'data-testid': `traffic-load-${r}` }, '—');
+    const mgt = el('td.num', { 'data-testid': `traffic-mgt-${r}` }, '—');
+    use.addEventListener('change', () => { row.use = use.checked; askTraffic(); });
+    tpd.addEventListener('input', () => { row.trains_per_day = tpd.value; askTraffic(); });
+    apt.addEventListener('input', () => { row.axles_per_train = apt.value; askTraffic(); });
+    tbody.appendChild(el('tr', { 'data-testid': `traffic-row-${r}` },
+      el('td', use), el('td', `${r}: ${run.vehicle || '?'} at ${fmt(run.speed_kmh)} km/h`),
+      el('td', tpd), el('td', apt, err), load, mgt));
+    return { tpd, apt, err, load, mgt };
+  });
+  const showTraffic = (answer, placed) => {
+    const fig = trafficFigures(answer, runs.length);
+    cells.forEach((c, r) => {
+      c.load.textContent = fmtFixed(fig.axleLoad[r], 1);
+      c.mgt.textContent = rows[r].use ? fmtFixed(fig.mgt[r], 2) : '—';
+      if (fig.mgt[r] === null || !rows[r].use) delete c.mgt.dataset.mgt; else c.mgt.dataset.mgt = String(fig.mgt[r]);
+      const errs = placed ? placed.rows.get(r) : null;
+      c.tpd.classList.toggle('invalid', !!(errs && errs.has('trains_per_day')));
+      c.apt.classList.toggle('invalid', !!(errs && errs.has('axles_per_train')));
+      c.err.textContent = errs ? [...errs.entries()].map(([k, m]) => (k ? `${k}: ${m.join('; ')}` : m.join('; '))).join(' · ') : '';
+      c.err.classList.toggle('hidden', !errs);
     });
-    total.textContent = `${fmtFixed(sum, 2)} MGT per year (the service computes the stored figure)`;
   };
-  drawRows();
+  let seq = 0;
+  const fetchTraffic = debounce(async () => {
+    const my = ++seq;
+    const body = { study_id: study.id, traffic: trafficBody(rows) };
+    try {
+      const answer = await api.forecastTraffic(body);
+      if (my !== seq) return;
+      showTraffic(answer, null);
+      total.textContent = `${fmtFixed(answer.mgt_per_year, 2)} MGT per year (the service's figure, the one the forecast stores)`;
+      total.dataset.mgt = String(answer.mgt_per_year);
+      total.dataset.state = 'ok';
+    } catch (err) {
+      if (my !== seq) return;
+      const placed = err.status === 422 ? trafficErrors(err.fieldErrors, body.traffic) : { rows: new Map(), rest: [] };
+      showTraffic(null, placed);
+      total.textContent = err.status === 422
+        ? `No tonnage: the service refuses the traffic${placed.rest.length ? ` (${placed.rest.join('; ')})` : ' (see the rows)'}.`
+        : `No tonnage (POST /forecasts/traffic: ${err.message}).`;
+      total.dataset.state = 'error';
+    }
+  }, 350);
+  function askTraffic() {
+    seq += 1; // an answer to earlier rows is now stale
+    total.dataset.state = 'pending';
+    delete total.dataset.mgt;
+    fetchTraffic();
+  }
+  askTraffic();
   const errors = el('div', { 'data-testid': 'forecast-errors' });
   const submit = el('button.primary', { type: 'submit', 'data-testid': 'forecast-submit', disabled: !can('submit') || study.status !== 'succeeded' }, 'Run forecast');
   form.append(
@@ -106,7 +141,7 @@ export async function renderForm(main, params) {
     el('details', { 'data-testid': 'forecast-params' }, el('summary', 'Model parameters (defaults with their sources; change to calibrate)'),
       el('div.table-wrap', el('table.data', el('thead', el('tr', el('th', 'parameter'), el('th', 'value'), el('th', 'unit'), el('th', 'source'), el('th', 'meaning'))), paramBody))),
     el('h2', 'Traffic per run'),
-    el('div.hint', 'Each row says how often one of the study\'s runs passes. The axle load is twice the run\'s static wheel load; MGT = trains/day × 365 × axles × axle load / g.'),
+    el('div.hint', 'Each row says how often one of the study\'s runs passes. The axle load (twice the run\'s static wheel load) and the MGT per year are the service\'s (POST /forecasts/traffic), as the forecast will take them.'),
     el('div.table-wrap', el('table.data', { 'data-testid': 'traffic-table' },
       el('thead', el('tr', el('th', 'use'), el('th', 'run'), el('th', 'trains / day'), el('th', 'axles / train'),
         el('th.num', 'axle load [kN]'), el('th.num', 'MGT / year'))), tbody)),

@@ -1,33 +1,8 @@
 // Settlement forecast and maintenance plan (issue 13), pure: no DOM, no fetch.
 // The levels are the service's (GET /api/v1/quantities "levels", lowest first), passed in.
 
-// The annual tonnage of a traffic row, shown in the form before it is sent. It mirrors
-// trackvib.forecast.traffic (the service's answer, `mgt_per_year`, is the one stored):
-// passages = trains/day x 365 (assumed: traffic every day), train mass = axle load x axles / g.
-export const DAYS_PER_YEAR = 365;
-export const G_M_PER_S2 = 9.80665; // standard gravity (ISO 80000-3)
-
-/** Million gross tonnes per year of one traffic row; null when an input is missing. */
-export function mgtPerYear(row, axleLoadKN) {
-  const tpd = Number(row && row.trains_per_day);
-  const apt = Number(row && row.axles_per_train);
-  const q = Number(axleLoadKN);
-  if (!(tpd > 0) || !(apt >= 1) || !(q > 0)) return null;
-  return (tpd * DAYS_PER_YEAR * apt * q) / G_M_PER_S2 / 1e6;
-}
-
-/** Axle load per run (kN): 2 x the run's static wheel load, from GET /studies/{id}/sections
- * items (each with runs[].max_static_wheel_load_kN), as the service takes it. */
-export function axleLoads(sectionItems, nRuns) {
-  const out = Array.from({ length: nRuns }, () => null);
-  for (const s of sectionItems || []) {
-    for (const r of s.runs || []) {
-      const w = Number(r.max_static_wheel_load_kN);
-      if (r.run >= 0 && r.run < nRuns && w > 0) out[r.run] = Math.max(out[r.run] || 0, 2 * w);
-    }
-  }
-  return out;
-}
+// The tonnage (MGT per year) and the axle loads the form shows are the service's (POST
+// /api/v1/forecasts/traffic, the same functions as the forecast it stores): none computed here.
 
 /** The traffic rows the form starts from: the study's own traffic, else one row per run. */
 export function defaultTraffic(study, { trainsPerDay = 40, axlesPerTrain = 32 } = {}) {
@@ -41,11 +16,52 @@ export function defaultTraffic(study, { trainsPerDay = 40, axlesPerTrain = 32 } 
   }));
 }
 
-/** The rows to send: those used, as {run, trains_per_day, axles_per_train}. */
+/** The rows to send: those used, as {run, trains_per_day, axles_per_train}. A field that
+ * does not read as a number goes as null, so that the service names it (422). */
 export function trafficBody(rows) {
+  const num = (v) => {
+    const t = String(v ?? '').trim().replace(',', '.');
+    const x = t === '' ? NaN : Number(t);
+    return Number.isFinite(x) ? x : null;
+  };
   return rows.filter((r) => r.use).map((r) => ({
-    run: r.run, trains_per_day: Number(r.trains_per_day), axles_per_train: Number(r.axles_per_train),
+    run: r.run, trains_per_day: num(r.trains_per_day), axles_per_train: num(r.axles_per_train),
   }));
+}
+
+/** The figures of a POST /forecasts/traffic answer per run of a study of `nRuns` runs:
+ * {axleLoad: [kN or null], mgt: [MGT/year or null (run not in the traffic)], total}. */
+export function trafficFigures(answer, nRuns) {
+  const axleLoad = Array.from({ length: nRuns }, (_, r) => {
+    const q = answer && answer.axle_load_kN ? answer.axle_load_kN[r] : null;
+    return typeof q === 'number' ? q : null;
+  });
+  const mgt = Array.from({ length: nRuns }, () => null);
+  for (const it of (answer && answer.items) || []) {
+    if (it.run >= 0 && it.run < nRuns && typeof it.mgt_per_year === 'number') mgt[it.run] = it.mgt_per_year;
+  }
+  const total = answer && typeof answer.mgt_per_year === 'number' ? answer.mgt_per_year : null;
+  return { axleLoad, mgt, total };
+}
+
+/** A 422's field errors of the traffic (loc ["body", "traffic", i, field], i an index of the
+ * body sent) placed on the study's runs: {rows: Map(run -> Map(field -> [msg])), rest: [msg]}
+ * (`sent` is the body's traffic list). */
+export function trafficErrors(fieldErrors, sent) {
+  const rows = new Map();
+  const rest = [];
+  for (const e of fieldErrors || []) {
+    const loc = (Array.isArray(e.loc) ? e.loc : []).filter((p, i) => !(i === 0 && p === 'body'));
+    const msg = String(e.msg || '').replace(/^Value error, /, '');
+    const entry = loc[0] === 'traffic' && Number.isInteger(loc[1]) ? (sent || [])[loc[1]] : null;
+    if (!entry) { rest.push(loc.length ? `${loc.join('.')}: ${msg}` : msg); continue; }
+    const fieldName = loc.length > 2 ? String(loc[2]) : '';
+    if (!rows.has(entry.run)) rows.set(entry.run, new Map());
+    const m = rows.get(entry.run);
+    if (!m.has(fieldName)) m.set(fieldName, []);
+    m.get(fieldName).push(msg);
+  }
+  return { rows, rest };
 }
 
 /** The worst level an item (a forecast item or a plan item) has reached by `year`. */

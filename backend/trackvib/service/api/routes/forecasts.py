@@ -24,6 +24,8 @@ from trackvib.service.forecast_schemas import (
     ForecastSummary,
     PlanOut,
     ProfilesOut,
+    TrafficPreviewIn,
+    TrafficPreviewOut,
 )
 from trackvib.service.jobs.lifecycle import JobStatus
 from trackvib.service.line_schemas import ID_PATTERN
@@ -114,6 +116,37 @@ def create_forecast(
     out = forecasts.forecast_out(row, study)
     session.commit()
     return out
+
+
+@router.post(
+    "/forecasts/traffic",
+    response_model=TrafficPreviewOut,
+    responses=ERRORS,
+    summary="The yearly tonnage (MGT) of a forecast's traffic on a study, before it is run",
+)
+def traffic_preview(body: TrafficPreviewIn, session: SessionDep) -> dict:
+    """Per traffic entry: the run's axle load (2 x its static wheel load), passages, load
+    cycles, train mass and MGT per year, and the total; what the forecast form shows. Writes
+    nothing (a viewer may ask)."""
+    study = session.get(StudyRow, body.study_id)
+    if study is None:
+        raise not_found("study", body.study_id, ["body", "study_id"])
+    if study.status != JobStatus.SUCCEEDED:
+        raise error(
+            409,
+            f"study {study.id} is {study.status}: a forecast needs a succeeded study",
+            ["body", "study_id"],
+            "study_not_succeeded",
+        )
+    try:
+        return forecasts.traffic_preview(
+            study, None if body.traffic is None else [t.model_dump() for t in body.traffic]
+        )
+    except forecasts.ForecastInputError as err:
+        raise HTTPException(
+            status_code=422,
+            detail=[{**e, "type": "invalid_traffic"} for e in err.errors],
+        ) from None
 
 
 @router.get(
