@@ -82,10 +82,10 @@ def test_forecast_from_the_form_then_the_plan_in_order(page, server, artifacts):
     page.press("[data-testid=traffic-trains-0]", "Tab")
     page.fill("[data-testid=traffic-axles-0]", "32")
     page.press("[data-testid=traffic-axles-0]", "Tab")
-    # the MGT shown is the service's answer for these rows (POST /forecasts/traffic)
+    # the MGT shown is the service's answer for these rows (POST /forecast-traffic)
     page.wait_for_selector("[data-testid=forecast-mgt-total][data-state=ok]")
     served = server.api.post(
-        "/forecasts/traffic",
+        "/forecast-traffic",
         json={
             "study_id": study["id"],
             "traffic": [{"run": 0, "trains_per_day": 60, "axles_per_train": 32}],
@@ -108,7 +108,7 @@ def test_forecast_from_the_form_then_the_plan_in_order(page, server, artifacts):
     assert page.inner_text("[data-testid=traffic-mgt-0]") == "—"
     # the console lines this provoked on purpose: Chromium's log of the 422
     log = page.console_log
-    provoked = [e for e in log.errors if "status of 422" in e and "/forecasts/traffic" in e]
+    provoked = [e for e in log.errors if "status of 422" in e and "/forecast-traffic" in e]
     assert len(provoked) == 1
     log.errors[:] = [e for e in log.errors if e not in provoked]
     page.fill("[data-testid=traffic-axles-0]", "32")

@@ -258,3 +258,11 @@ def test_presets_docs_and_static(client):
         page = c.get(ROOT_URL + "/")
         assert page.status_code == 200 and "<html" in page.text.lower()
         assert c.get(ROOT_URL + "/static/index.html").status_code == 200
+
+
+def test_a_query_parameter_given_twice_is_refused_naming_it(client):
+    r = client.get("/jobs", params=[("label", "a"), ("label", "b"), ("status", "queued")])
+    assert r.status_code == 422, r.text
+    (d,) = _detail(r)
+    assert d["loc"] == ["query", "label"] and "2 times" in d["msg"]
+    assert client.get("/jobs", params={"label": "a"}).status_code == 200

@@ -332,7 +332,7 @@ def test_unfinished_study_is_409_and_unknown_ids_404(world):
 
 
 def test_traffic_route_answers_the_packages_figures_for_a_viewer(world, li_selig):
-    """POST /forecasts/traffic: per entry and in total, what trackvib.forecast.traffic gives
+    """POST /forecast-traffic: per entry and in total, what trackvib.forecast.traffic gives
     for the study's axle loads (2 x the run's static wheel load, read from its sections here),
     and the total is the MGT per year the forecast of that traffic stored."""
     from trackvib.forecast.traffic import annual_traffic, parse_traffic, total_mgt_per_year
@@ -348,7 +348,7 @@ def test_traffic_route_answers_the_packages_figures_for_a_viewer(world, li_selig
     )
     for traffic in (TRAFFIC, [{"run": 0, "trains_per_day": 12.5, "axles_per_train": 4}]):
         r = svc.client.post(
-            "/forecasts/traffic",
+            "/forecast-traffic",
             headers=viewer,
             json={"study_id": study["id"], "traffic": traffic},
         )
@@ -389,7 +389,7 @@ def test_traffic_route_answers_the_packages_figures_for_a_viewer(world, li_selig
 )  # fmt: skip
 def test_traffic_route_refuses_bad_rows_naming_the_field(world, body, status, loc):
     svc, study, _ = world
-    r = svc.client.post("/forecasts/traffic", json={"study_id": study["id"], **body})
+    r = svc.client.post("/forecast-traffic", json={"study_id": study["id"], **body})
     assert r.status_code == status, r.text
     detail = r.json()["detail"]
     assert detail[0]["loc"] == loc, detail
@@ -402,7 +402,7 @@ def test_traffic_route_needs_a_succeeded_study(world):
     r = c.post("/studies", json={"line_id": LINE_ID, "from_m": 0, "to_m": 300, "runs": RUNS})
     assert r.status_code == 202
     sid = r.json()["id"]
-    f = c.post("/forecasts/traffic", json={"study_id": sid, "traffic": TRAFFIC})
+    f = c.post("/forecast-traffic", json={"study_id": sid, "traffic": TRAFFIC})
     c.post(f"/studies/{sid}/cancel")
     assert f.status_code == 409, f.text
     assert f.json()["detail"][0]["loc"] == ["body", "study_id"]

@@ -17,6 +17,7 @@ from sqlalchemy.exc import DatabaseError
 from starlette.concurrency import run_in_threadpool
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from trackvib.service.api.deps import API_DEPENDENCIES
 from trackvib.service.api.routes import (
     alerts,
     audit,
@@ -267,8 +268,8 @@ def create_app(settings: Settings | None = None, queue: JobQueue | None = None) 
         recordings,
         forecasts,
     ):
-        app.include_router(module.router, prefix=API_PREFIX)
-    app.include_router(studies.history_router, prefix=API_PREFIX)
+        app.include_router(module.router, prefix=API_PREFIX, dependencies=API_DEPENDENCIES)
+    app.include_router(studies.history_router, prefix=API_PREFIX, dependencies=API_DEPENDENCIES)
     publish_errors(app, BODYLESS_METHODS)
 
     mount_docs(app)

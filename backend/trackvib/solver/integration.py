@@ -70,8 +70,8 @@ class RawRun:
     newton_iterations_mean: float
     solve_wall_s: float
     setup_wall_s: float
-    # the moving window: segments, step-weighted share of the DOFs integrated, margin (m);
-    # None when the whole track was integrated
+    # the moving window: segments, step-weighted share of the DOFs integrated, the largest
+    # active block (DOFs); None when the whole track was integrated
     moving_window: dict | None = None
 
 
@@ -214,6 +214,7 @@ def kernel_inputs(model: Model, progress: Callable[[float], None] | None = None)
 
 
 def run_constants(model: Model) -> NewmarkConstants:
+    """The Newmark constants of the model's time step and scheme."""
     s = model.res.scenario
     return newmark_constants(model.res.time_step_s, s.solver.newmark_gamma, s.solver.newmark_beta)
 

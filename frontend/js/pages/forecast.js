@@ -71,7 +71,7 @@ export async function renderForm(main, params) {
   modelSel.addEventListener('change', showModel);
   const years = el('input', { id: 'fc-years', type: 'text', inputmode: 'decimal', value: '10', 'data-testid': 'forecast-years' });
   const tbody = el('tbody');
-  // The axle loads and the MGT are the service's (POST /forecasts/traffic), asked again as the
+  // The axle loads and the MGT are the service's (POST /forecast-traffic), asked again as the
   // rows change: `data-state` on the total is "pending" until the answer to the current rows.
   const total = el('span', { 'data-testid': 'forecast-mgt-total', 'data-state': 'pending' }, 'Asking the service for the tonnage…');
   const cells = rows.map((row, r) => {
@@ -120,7 +120,7 @@ export async function renderForm(main, params) {
       showTraffic(null, placed);
       total.textContent = err.status === 422
         ? `No tonnage: the service refuses the traffic${placed.rest.length ? ` (${placed.rest.join('; ')})` : ' (see the rows)'}.`
-        : `No tonnage (POST /forecasts/traffic: ${err.message}).`;
+        : `No tonnage (POST /forecast-traffic: ${err.message}).`;
       total.dataset.state = 'error';
     }
   }, 350);
@@ -141,7 +141,7 @@ export async function renderForm(main, params) {
     el('details', { 'data-testid': 'forecast-params' }, el('summary', 'Model parameters (defaults with their sources; change to calibrate)'),
       el('div.table-wrap', el('table.data', el('thead', el('tr', el('th', 'parameter'), el('th', 'value'), el('th', 'unit'), el('th', 'source'), el('th', 'meaning'))), paramBody))),
     el('h2', 'Traffic per run'),
-    el('div.hint', 'Each row says how often one of the study\'s runs passes. The axle load (twice the run\'s static wheel load) and the MGT per year are the service\'s (POST /forecasts/traffic), as the forecast will take them.'),
+    el('div.hint', 'Each row says how often one of the study\'s runs passes. The axle load (twice the run\'s static wheel load) and the MGT per year are the service\'s (POST /forecast-traffic), as the forecast will take them.'),
     el('div.table-wrap', el('table.data', { 'data-testid': 'traffic-table' },
       el('thead', el('tr', el('th', 'use'), el('th', 'run'), el('th', 'trains / day'), el('th', 'axles / train'),
         el('th.num', 'axle load [kN]'), el('th.num', 'MGT / year'))), tbody)),

@@ -2,7 +2,7 @@
 // The levels are the service's (GET /api/v1/quantities "levels", lowest first), passed in.
 
 // The tonnage (MGT per year) and the axle loads the form shows are the service's (POST
-// /api/v1/forecasts/traffic, the same functions as the forecast it stores): none computed here.
+// /api/v1/forecast-traffic, the same functions as the forecast it stores): none computed here.
 
 /** The traffic rows the form starts from: the study's own traffic, else one row per run. */
 export function defaultTraffic(study, { trainsPerDay = 40, axlesPerTrain = 32 } = {}) {
@@ -29,7 +29,7 @@ export function trafficBody(rows) {
   }));
 }
 
-/** The figures of a POST /forecasts/traffic answer per run of a study of `nRuns` runs:
+/** The figures of a POST /forecast-traffic answer per run of a study of `nRuns` runs:
  * {axleLoad: [kN or null], mgt: [MGT/year or null (run not in the traffic)], total}. */
 export function trafficFigures(answer, nRuns) {
   const axleLoad = Array.from({ length: nRuns }, (_, r) => {

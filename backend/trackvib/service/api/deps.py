@@ -134,3 +134,26 @@ def unauthorized(msg: str, type_: str) -> HTTPException:
 
 def not_found(what: str, ident: Any, loc: list[str | int] | None = None) -> HTTPException:
     return error(404, f"{what} {ident!s} not found", loc or ["path"], "not_found")
+
+
+def single_valued_query(request: Request) -> None:
+    """Refuse a query parameter given more than once (every one of the API's is a single
+    value; FastAPI would silently keep the last): a 422 naming it."""
+    keys = [k for k, _ in request.query_params.multi_items()]
+    repeated = sorted({k for k in keys if keys.count(k) > 1})
+    if repeated:
+        raise HTTPException(
+            status_code=422,
+            detail=[
+                detail_item(
+                    f"query parameter {k!r} is given {keys.count(k)} times; give it once",
+                    ["query", k],
+                    "repeated_query_parameter",
+                )
+                for k in repeated
+            ],
+        )
+
+
+# for app.include_router(dependencies=...): every API route
+API_DEPENDENCIES = [Depends(single_valued_query)]

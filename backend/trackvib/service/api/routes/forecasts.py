@@ -119,7 +119,7 @@ def create_forecast(
 
 
 @router.post(
-    "/forecasts/traffic",
+    "/forecast-traffic",
     response_model=TrafficPreviewOut,
     responses=ERRORS,
     summary="The yearly tonnage (MGT) of a forecast's traffic on a study, before it is run",
