@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal, get_args
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -15,3 +15,11 @@ class Strict(BaseModel):
     """Base: unknown keys are rejected, instances are immutable."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
+
+# The named choices of the track and vehicle parameters (GET /presets serves them as "choices").
+BeamTheory = Literal["euler-bernoulli", "timoshenko"]
+TreadProfile = Literal["conical", "worn"]
+PARAMETER_CHOICES: dict[str, tuple[str, ...]] = {
+    "beam": get_args(BeamTheory),
+    "tread": get_args(TreadProfile),
+}

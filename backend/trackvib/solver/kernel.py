@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .skyline import skyline_solve
+from .skyline import skyline_solve_block
 
 
 @numba.njit(cache=True)
@@ -225,7 +225,7 @@ class Envelopes(NamedTuple):
     sec_P_at: np.ndarray
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _sleeper_envelopes(uT, vT, u_ref, fvoid, support, env, k_lo, k_hi):
     """Fold the state into the per-sleeper envelopes of sleepers k_lo:k_hi: 0 rail max,
     1 rail min, 2 sleeper, 3 ballast (displacements from self-weight, m), 4 pad force,
@@ -260,7 +260,7 @@ def _sleeper_envelopes(uT, vT, u_ref, fvoid, support, env, k_lo, k_hi):
             env[6, k] = fs
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rail_maxima(uT, u_ref, rail_dofs, rail_ptr, rail_max):
     """Fold the rail nodes ``rail_dofs`` (by section slot, ``rail_ptr``) into ``rail_max``."""
     for sec in range(rail_max.size):
@@ -379,7 +379,10 @@ def _integrate_steps(
     env, sec_Pmax, sec_Pmin, extremes, rail_dofs, rail_ptr, rail_max, force_env, sec_P_at = (
         envelopes
     )
-    lo, hi, k_lo, k_hi = active
+    # unsigned bounds: numba then knows the loop indices are not negative and drops the
+    # wrap-around of negative indices from the loops (12 % of a step on the reference case)
+    lo, hi = np.uint64(active[0]), np.uint64(active[1])
+    k_lo, k_hi = np.uint64(active[2]), np.uint64(active[3])
 
     nT = uT.size
     nV = uV.size
@@ -427,7 +430,7 @@ def _integrate_steps(
             if wheel_dof[w] < 0:
                 for q in range(4):
                     rhs[c_dofs[m, w, q]] += c_N[m, w, q] * prescribed_P[w]
-        skyline_solve(sky_first, sky_ptr, sky_val, rhs[lo:hi])
+        skyline_solve_block(sky_first, sky_ptr, sky_val, rhs, lo)
         # ---- vehicle with contact forces left out
         for j in range(nV):  # predictors once per step, not once per row
             pu[j] = a0 * uV[j] + a2 * vV[j] + a3 * aV[j]

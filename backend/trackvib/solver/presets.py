@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import copy
 
+from .fields import PARAMETER_CHOICES
+
 VEHICLE_PRESETS: dict[str, dict] = {
     "cc2600": {
         "description": (
@@ -207,6 +209,8 @@ def list_presets() -> dict:
     return {
         "vehicles": {n: entry(p, vehicle_preset(n)) for n, p in VEHICLE_PRESETS.items()},
         "tracks": {n: entry(p, track_preset(n)) for n, p in TRACK_PRESETS.items()},
+        # the parameters that take a name, and their names
+        "choices": {k: list(v) for k, v in PARAMETER_CHOICES.items()},
     }
 
 

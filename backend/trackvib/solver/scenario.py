@@ -33,7 +33,7 @@ from .defects import (
     WheelFlat,
 )
 from .errors import ScenarioError
-from .fields import Finite, NonNegative, Positive, Strict
+from .fields import BeamTheory, Finite, NonNegative, Positive, Strict, TreadProfile
 from .irregularity import SPECTRA
 from .presets import TRACK_PRESETS, VEHICLE_PRESETS, track_preset, vehicle_preset
 
@@ -54,6 +54,7 @@ __all__ = [
 
 
 # --------------------------------------------------------------------------- track parameters
+
 class RailParameters(Strict):
     """Rail (per rail): beam section, material, discretisation and Rayleigh damping."""
 
@@ -65,7 +66,7 @@ class RailParameters(Strict):
     shear_coefficient: Annotated[float, Field(gt=0, le=1)] | None = Field(
         None, description="Timoshenko shear coefficient, -"
     )
-    beam: Literal["euler-bernoulli", "timoshenko"] | None = None
+    beam: BeamTheory | None = None
     elements_per_bay: Annotated[int, Field(ge=1, le=32)] | None = Field(
         None, description="finite elements per sleeper bay"
     )
@@ -179,7 +180,7 @@ class ContactSettings(Strict):
     hertz_constant_N_per_m1_5: Positive | None = Field(
         None, description="C_H in P = C_H d^1.5, N/m^1.5; default from Zhai's G(R)"
     )
-    tread: Literal["conical", "worn"] | None = None
+    tread: TreadProfile | None = None
 
 
 class CarSpec(ContactSettings):

@@ -96,3 +96,26 @@ def skyline_solve(first, ptr, a, x):
         x[i] = xi
         for k in range(fi, i):
             x[k] -= a[pi + k] * xi
+
+
+@numba.njit(cache=True)
+def skyline_solve_block(first, ptr, a, x, off):
+    """Solve L L^T y = b in place on ``x[off:off + n]`` (the factor of a block of DOFs that
+    starts at ``off``): the arithmetic of ``skyline_solve`` without slicing ``x`` (a slice is
+    typed as a strided array in numba, and the loops run slower on it)."""
+    n = first.size
+    for i in range(n):
+        fi = first[i]
+        pi = ptr[i] - fi
+        s = x[off + i]
+        for k in range(fi, i):
+            s -= a[pi + k] * x[off + k]
+        x[off + i] = s / a[pi + i]
+    for i in range(n - 1, -1, -1):
+        fi = first[i]
+        pi = ptr[i] - fi
+        xi = x[off + i] / a[pi + i]
+        x[off + i] = xi
+        for k in range(fi, i):
+            x[off + k] -= a[pi + k] * xi
+

@@ -19,24 +19,23 @@ export function presetParams(preset) {
 export const META_KEYS = new Set(['name', 'description', 'source', 'sources', 'notes', 'note', 'assumptions', 'title', 'kind', 'type', 'per', 'convention', 'units', 'label']);
 
 // String parameters of a preset that take one of a few values (shown as selects).
-export const ENUMS = { tread: ['conical', 'worn'], beam: ['euler-bernoulli', 'timoshenko'] };
-
-/** Flatten numeric (and enumerated string) leaves of a preset into [{path, value}]. */
-export function numericLeaves(obj, prefix = '', out = []) {
+/** Flatten numeric (and named-choice string) leaves of a preset into [{path, value}];
+ * `choices` is GET /presets "choices" ({parameter: [names]}), the solver's list. */
+export function numericLeaves(obj, choices = {}, prefix = '', out = []) {
   for (const [k, v] of Object.entries(obj || {})) {
     const path = prefix ? `${prefix}.${k}` : k;
     if (typeof v === 'number') out.push({ path, value: v });
-    else if (typeof v === 'string' && ENUMS[k]) out.push({ path, value: v, options: ENUMS[k] });
-    else if (v && typeof v === 'object' && !Array.isArray(v) && !META_KEYS.has(k)) numericLeaves(v, path, out);
+    else if (typeof v === 'string' && choices[k]) out.push({ path, value: v, options: choices[k] });
+    else if (v && typeof v === 'object' && !Array.isArray(v) && !META_KEYS.has(k)) numericLeaves(v, choices, path, out);
   }
   return out;
 }
-export function textLeaves(obj, prefix = '', out = []) {
+export function textLeaves(obj, choices = {}, prefix = '', out = []) {
   for (const [k, v] of Object.entries(obj || {})) {
     const path = prefix ? `${prefix}.${k}` : k;
-    if (typeof v === 'string' && v.length && !ENUMS[k] && k !== 'type') out.push({ path, value: v });
+    if (typeof v === 'string' && v.length && !choices[k] && k !== 'type') out.push({ path, value: v });
     else if (Array.isArray(v) && v.every((x) => typeof x === 'string')) out.push({ path, value: v.join('; ') });
-    else if (v && typeof v === 'object' && !Array.isArray(v)) textLeaves(v, path, out);
+    else if (v && typeof v === 'object' && !Array.isArray(v)) textLeaves(v, choices, path, out);
   }
   return out;
 }
@@ -95,7 +94,7 @@ export function changedOverrides(overrides, base) {
 
 /** Paths of the track parameters a section may override: the preset's numeric ones, else the
  * common ones. */
-export function overrideChoices(trackPreset) {
-  const paths = numericLeaves(presetParams(trackPreset)).filter((l) => !l.options).map((l) => l.path);
+export function overrideChoices(trackPreset, choices = {}) {
+  const paths = numericLeaves(presetParams(trackPreset), choices).filter((l) => !l.options).map((l) => l.path);
   return paths.length ? paths : COMMON_OVERRIDES.slice();
 }

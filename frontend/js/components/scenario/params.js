@@ -3,10 +3,11 @@ import { el, field } from '../../ui.js';
 import { presetParams, numericLeaves, textLeaves, labelFor, changedOverrides } from '../../state/params.js';
 
 export function paramGrid(ctx, kind, presetObj, overrides, prefix) {
-  const { renderForm, changed } = ctx;
+  const { renderForm, changed, presets } = ctx;
+  const choices = (presets && presets.choices) || {};
   const base = presetParams(presetObj);
-  const leaves = numericLeaves(base);
-  const notes = textLeaves(presetObj || {}).filter((t) => t.path !== 'description');
+  const leaves = numericLeaves(base, choices);
+  const notes = textLeaves(presetObj || {}, choices).filter((t) => t.path !== 'description');
   const grid = el('div.param-grid', { 'data-testid': `${kind}-params` });
   const groups = new Map();
   for (const leaf of leaves) {

@@ -6,7 +6,7 @@ export function sectionsFieldset(ctx) {
   const { st, presets, renderForm, changed, formCol } = ctx;
   const fs = el('fieldset', { 'data-testid': 'sections-fieldset' }, el('legend', 'Track sections'));
   fs.appendChild(el('p.hint', 'Checks and alerts are made per section. Any track parameter may be overridden inside a section (e.g. a soft ballast).'));
-  const choices = overrideChoices((presets.tracks || {})[st.track.preset]);
+  const choices = overrideChoices((presets.tracks || {})[st.track.preset], presets.choices || {});
   const base = presetParams((presets.tracks || {})[st.track.preset]);
   const table = el('table.rows-table', { id: 'sections-table', 'data-testid': 'sections-table' },
     el('thead', el('tr', el('th', { style: { width: '80px' } }, 'Id'), el('th', { style: { width: '150px' } }, 'Label'), el('th', { style: { width: '95px' } }, 'Start [m]'), el('th', { style: { width: '95px' } }, 'End [m]'), el('th', 'Overrides of the track preset'), el('th', { style: { width: '70px' } }, el('span.hidden', 'Remove')))));

@@ -20,7 +20,8 @@ router = APIRouter(tags=["presets"], dependencies=AS_VIEWER)
 def get_presets(session: SessionDep) -> dict[str, Any]:
     """``vehicles`` and ``tracks`` (name -> description, source, parameters), ``spectra``
     (``[{"name", "label", "family", "default_min_wavelength_m", "default_max_wavelength_m"}]``
-    in the solver's order) and ``limit_sets``."""
+    in the solver's order), ``choices`` (the parameters that take a name: ``{"beam": [...],
+    "tread": [...]}``) and ``limit_sets``."""
     try:
         data = solver_adapter.presets()
         spectra = solver_adapter.spectra()
@@ -37,5 +38,6 @@ def get_presets(session: SessionDep) -> dict[str, Any]:
         "vehicles": data.get("vehicles", {}),
         "tracks": data.get("tracks", {}),
         "spectra": spectra,
+        "choices": data.get("choices", {}),
         "limit_sets": [LimitSetOut.model_validate(r) for r in rows],
     }
