@@ -2,7 +2,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import { defaultState, stateFromScenario, buildScenario, durationMode, numberErrors, normLoc, prune } from '../js/state/scenario.js';
-import { overrideChoices, COMMON_OVERRIDES, changedOverrides, labelFor } from '../js/state/params.js';
+import { overrideChoices, COMMON_OVERRIDES, changedOverrides, labelFor, numericLeaves } from '../js/state/params.js';
 import { defectCatalog } from '../js/state/defects.js';
 
 const defectTypes = defectCatalog(JSON.parse(readFileSync(new URL('./fixtures/defect-types.json', import.meta.url))));
@@ -101,3 +101,13 @@ test('changedOverrides leaves out values equal to the preset and blanks', () => 
   assert.deepEqual(changedOverrides({ 'a.k': '2', s: 'x', 'a.m': '' }, base), {});
   assert.deepEqual(changedOverrides({ 'a.k': '2,5', s: 'y' }, base), { 'a.k': 2.5, s: 'y' });
 });
+
+test('a parameter that takes a name gets the served choices as options, and is no override path', () => {
+  const choices = { beam: ['euler-bernoulli', 'timoshenko'] };
+  const params = presets.tracks['zhai-2004'].parameters;
+  const beam = numericLeaves(params, choices).find((l) => l.path === 'rail.beam');
+  assert.deepEqual(beam, { path: 'rail.beam', value: 'euler-bernoulli', options: choices.beam });
+  assert.equal(numericLeaves(params).find((l) => l.path === 'rail.beam'), undefined);
+  assert.ok(!overrideChoices(presets.tracks['zhai-2004'], choices).includes('rail.beam'));
+});
+

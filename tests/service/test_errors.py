@@ -236,6 +236,23 @@ def test_presets_serve_the_solvers_spectra_in_order(make_client):
     assert len({s["label"] for s in spectra}) == len(spectra), "labels tell the spectra apart"
 
 
+def test_presets_serve_the_parameter_choices_the_solver_takes(client):
+    """GET /presets ``choices``: every listed name is accepted for its parameter, another is
+    refused naming it (the dashboard's selects offer exactly these)."""
+    choices = client.get("/presets").json()["choices"]
+    assert set(choices) == {"beam", "tread"} and all(choices.values())
+    overrides = {
+        "beam": lambda v: {"track": {"preset": "zhai-2004", "rail": {"beam": v}}},
+        "tread": lambda v: {"vehicle": {"preset": "manchester-coach", "tread": v}},
+    }
+    for name, values in choices.items():
+        for value in values:
+            r = client.post("/scenarios/validate", json={**QUICK, **overrides[name](value)})
+            assert r.status_code == 200, (name, value, r.text)
+        r = client.post("/scenarios/validate", json={**QUICK, **overrides[name]("no-such")})
+        assert r.status_code == 422 and name in str(_detail(r)), r.text
+
+
 def test_health_of_the_real_pool(service):
     h = service.client.get("/health").json()
     assert h["status"] == "ok" and h["workers_alive"] == 2 and h["database"] == "ok"

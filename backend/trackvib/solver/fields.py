@@ -16,6 +16,7 @@ class Strict(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
+
 # The named choices of the track and vehicle parameters (GET /presets serves them as "choices").
 BeamTheory = Literal["euler-bernoulli", "timoshenko"]
 TreadProfile = Literal["conical", "worn"]

@@ -55,6 +55,7 @@ __all__ = [
 
 # --------------------------------------------------------------------------- track parameters
 
+
 class RailParameters(Strict):
     """Rail (per rail): beam section, material, discretisation and Rayleigh damping."""
 

@@ -118,4 +118,3 @@ def skyline_solve_block(first, ptr, a, x, off):
         x[off + i] = xi
         for k in range(fi, i):
             x[off + k] -= a[pi + k] * xi
-
