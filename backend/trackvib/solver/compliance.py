@@ -10,7 +10,7 @@ import numpy as np
 
 from .kernel import Compliance
 from .model import Model
-from .skyline import SkylineFactor
+from .skyline import SkylineFactor, back_substitute, forward_substitute
 from .statics import void_arrays
 
 COLUMN_CUTOFF = 1e-14  # relative size below which an inverse-matrix entry is dropped
@@ -68,20 +68,8 @@ def _columns(first, ptr, a, dofs, cutoff):
         d = dofs[j]
         x[:] = 0.0
         x[d] = 1.0
-        for i in range(d, n):
-            fi = first[i]
-            pi = ptr[i] - fi
-            s = x[i]
-            for k in range(max(fi, d), i):
-                s -= a[pi + k] * x[k]
-            x[i] = s / a[pi + i]
-        for i in range(n - 1, -1, -1):
-            fi = first[i]
-            pi = ptr[i] - fi
-            xi = x[i] / a[pi + i]
-            x[i] = xi
-            for k in range(fi, i):
-                x[k] -= a[pi + k] * xi
+        forward_substitute(first, ptr, a, x, np.uint64(0), np.uint64(d))
+        back_substitute(first, ptr, a, x, np.uint64(0))
         big = 0.0
         for i in range(n):
             if abs(x[i]) > big:

@@ -78,39 +78,25 @@ def _skyline_cholesky(first, ptr, a):
     return -1
 
 
-@numba.njit(cache=True)
-def skyline_solve(first, ptr, a, x):
-    """Solve L L^T x = b in place (x holds b on entry)."""
+@numba.njit(cache=True, inline="always")
+def forward_substitute(first, ptr, a, x, off, start):
+    """Solve L y = b in place on ``x[off:off + n]``, rows from ``start`` on (the entries
+    before ``start`` must be zero: a unit vector's, for an inverse column). ``off`` and
+    ``start`` unsigned, so numba drops the negative-index wrap-around from the loops."""
     n = first.size
-    for i in range(n):
-        fi = first[i]
-        pi = ptr[i] - fi
-        s = x[i]
-        for k in range(fi, i):
-            s -= a[pi + k] * x[k]
-        x[i] = s / a[pi + i]
-    for i in range(n - 1, -1, -1):
-        fi = first[i]
-        pi = ptr[i] - fi
-        xi = x[i] / a[pi + i]
-        x[i] = xi
-        for k in range(fi, i):
-            x[k] -= a[pi + k] * xi
-
-
-@numba.njit(cache=True)
-def skyline_solve_block(first, ptr, a, x, off):
-    """Solve L L^T y = b in place on ``x[off:off + n]`` (the factor of a block of DOFs that
-    starts at ``off``): the arithmetic of ``skyline_solve`` without slicing ``x`` (a slice is
-    typed as a strided array in numba, and the loops run slower on it)."""
-    n = first.size
-    for i in range(n):
+    for i in range(start, n):
         fi = first[i]
         pi = ptr[i] - fi
         s = x[off + i]
-        for k in range(fi, i):
+        for k in range(max(fi, start), i):
             s -= a[pi + k] * x[off + k]
         x[off + i] = s / a[pi + i]
+
+
+@numba.njit(cache=True, inline="always")
+def back_substitute(first, ptr, a, x, off):
+    """Solve L^T y = b in place on ``x[off:off + n]``."""
+    n = first.size
     for i in range(n - 1, -1, -1):
         fi = first[i]
         pi = ptr[i] - fi
@@ -118,3 +104,19 @@ def skyline_solve_block(first, ptr, a, x, off):
         x[off + i] = xi
         for k in range(fi, i):
             x[off + k] -= a[pi + k] * xi
+
+
+@numba.njit(cache=True)
+def skyline_solve_block(first, ptr, a, x, off):
+    """Solve L L^T y = b in place on ``x[off:off + n]``: the factor of a block of DOFs that
+    starts at ``off`` (no slice of ``x``: numba types a slice as a strided array, and the loops
+    run slower on it)."""
+    off = np.uint64(off)
+    forward_substitute(first, ptr, a, x, off, np.uint64(0))
+    back_substitute(first, ptr, a, x, off)
+
+
+@numba.njit(cache=True)
+def skyline_solve(first, ptr, a, x):
+    """Solve L L^T x = b in place (x holds b on entry)."""
+    skyline_solve_block(first, ptr, a, x, 0)
