@@ -329,12 +329,10 @@ def record_never_active(
     for seg in segments:
         ever[seg.active.dof_lo : seg.active.dof_hi] = True
         ever_sl[seg.active.sleeper_lo : seg.active.sleeper_hi] = True
-    held = scanning(env, ~ever)
     never = np.flatnonzero(~ever_sl)
-    for k in never:
-        record_held(state, whole.track, whole.support, held, int(k), int(k) + 1)
-    if never.size == 0:
-        record_held(state, whole.track, whole.support, held, 0, 0)
+    runs = np.split(never, np.flatnonzero(np.diff(never) > 1) + 1) if never.size else []
+    ranges = [(int(r[0]), int(r[-1]) + 1) for r in runs]
+    record_held(state, whole.track, whole.support, scanning(env, ~ever), ranges)
 
 
 def monitored_x(res: Resolved) -> np.ndarray:

@@ -278,22 +278,15 @@ def record_held(
     track: TrackMatrices,
     support: SleeperSupport,
     envelopes: Envelopes,
-    sleeper_lo: int,
-    sleeper_hi: int,
+    sleeper_ranges: list[tuple[int, int]],
 ) -> None:
-    """Fold the present state of sleepers ``sleeper_lo:sleeper_hi`` and of the rail nodes in
+    """Fold the present state of the sleepers ``lo:hi`` of each range and of the rail nodes in
     ``envelopes.rail_dofs`` into the envelopes: for track the moving window held all along
     (never integrated, so never recorded by the steps)."""
-    _sleeper_envelopes(
-        state.uT,
-        state.vT,
-        track.u_ref,
-        state.fvoid,
-        tuple(support),
-        envelopes.env,
-        sleeper_lo,
-        sleeper_hi,
-    )
+    for lo, hi in sleeper_ranges:
+        _sleeper_envelopes(
+            state.uT, state.vT, track.u_ref, state.fvoid, tuple(support), envelopes.env, lo, hi
+        )
     _rail_maxima(state.uT, track.u_ref, envelopes.rail_dofs, envelopes.rail_ptr, envelopes.rail_max)
 
 
