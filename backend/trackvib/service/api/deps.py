@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Annotated, Any
@@ -139,14 +140,14 @@ def not_found(what: str, ident: Any, loc: list[str | int] | None = None) -> HTTP
 def single_valued_query(request: Request) -> None:
     """Refuse a query parameter given more than once (every one of the API's is a single
     value; FastAPI would silently keep the last): a 422 naming it."""
-    keys = [k for k, _ in request.query_params.multi_items()]
-    repeated = sorted({k for k in keys if keys.count(k) > 1})
+    counts = Counter(k for k, _ in request.query_params.multi_items())
+    repeated = sorted(k for k, n in counts.items() if n > 1)
     if repeated:
         raise HTTPException(
             status_code=422,
             detail=[
                 detail_item(
-                    f"query parameter {k!r} is given {keys.count(k)} times; give it once",
+                    f"query parameter {k!r} is given {counts[k]} times; give it once",
                     ["query", k],
                     "repeated_query_parameter",
                 )

@@ -47,6 +47,26 @@ ORDERING = (
 )
 
 
+def _succeeded_study(session, study_id: int, loc: list[str]) -> StudyRow:
+    """The study a forecast is made on: 404 if unknown, 409 unless it succeeded (``loc``
+    names where its id came from)."""
+    study = session.get(StudyRow, study_id)
+    if study is None:
+        raise not_found("study", study_id, loc)
+    if study.status != JobStatus.SUCCEEDED:
+        raise error(
+            409,
+            f"study {study_id} is {study.status}: a forecast needs a succeeded study",
+            loc,
+            "study_not_succeeded",
+        )
+    return study
+
+
+def _invalid(err: forecasts.ForecastInputError, type_: str) -> HTTPException:
+    return HTTPException(status_code=422, detail=[{**e, "type": type_} for e in err.errors])
+
+
 def _forecast(session, forecast_id: int) -> ForecastRow:
     row = session.get(ForecastRow, forecast_id)
     if row is None:
@@ -73,16 +93,7 @@ def forecast_models() -> dict:
 def create_forecast(
     study_id: StudyId, body: ForecastCreate, session: SessionDep, principal: EngineerDep
 ) -> dict:
-    study = session.get(StudyRow, study_id)
-    if study is None:
-        raise not_found("study", study_id, ["path", "study_id"])
-    if study.status != JobStatus.SUCCEEDED:
-        raise error(
-            409,
-            f"study {study_id} is {study.status}: a forecast needs a succeeded study",
-            ["path", "study_id"],
-            "study_not_succeeded",
-        )
+    study = _succeeded_study(session, study_id, ["path", "study_id"])
     try:
         row = forecasts.create(
             session,
@@ -94,10 +105,7 @@ def create_forecast(
             user=principal.name,
         )
     except forecasts.ForecastInputError as err:
-        raise HTTPException(
-            status_code=422,
-            detail=[{**e, "type": "invalid_forecast"} for e in err.errors],
-        ) from None
+        raise _invalid(err, "invalid_forecast") from None
     audit.record(
         session,
         principal.name,
@@ -128,25 +136,13 @@ def traffic_preview(body: TrafficPreviewIn, session: SessionDep) -> dict:
     """Per traffic entry: the run's axle load (2 x its static wheel load), passages, load
     cycles, train mass and MGT per year, and the total; what the forecast form shows. Writes
     nothing (a viewer may ask)."""
-    study = session.get(StudyRow, body.study_id)
-    if study is None:
-        raise not_found("study", body.study_id, ["body", "study_id"])
-    if study.status != JobStatus.SUCCEEDED:
-        raise error(
-            409,
-            f"study {study.id} is {study.status}: a forecast needs a succeeded study",
-            ["body", "study_id"],
-            "study_not_succeeded",
-        )
+    study = _succeeded_study(session, body.study_id, ["body", "study_id"])
     try:
         return forecasts.traffic_preview(
             study, None if body.traffic is None else [t.model_dump() for t in body.traffic]
         )
     except forecasts.ForecastInputError as err:
-        raise HTTPException(
-            status_code=422,
-            detail=[{**e, "type": "invalid_traffic"} for e in err.errors],
-        ) from None
+        raise _invalid(err, "invalid_traffic") from None
 
 
 @router.get(
