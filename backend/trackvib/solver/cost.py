@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .active import active_share, moving_segments
+from .mesh import dof_numbering
 from .resolve import Resolved, resolve
 from .scenario import Scenario, parse_scenario
 from .track import rail_nodes, sleeper_positions
@@ -94,18 +95,16 @@ def _moving_window(res: Resolved, nodes: np.ndarray, sleeper_node: np.ndarray):
     mesh, or None. The DOF numbering is the mesh's with the base track's ballast blocks; the
     soft spots' longer margins are left out (the estimate runs no excitation)."""
     s = res.scenario
-    rigid = res.regions[0].props.rigid_subgrade
-    per_node = np.full(nodes.size, 2)
-    per_node[sleeper_node] += 1 if rigid else 2
-    rail_w_dof = np.concatenate([[0], np.cumsum(per_node)[:-1]])
-    n_dofs = int(per_node.sum())
+    ballast = np.full(sleeper_node.size, not res.regions[0].props.rigid_subgrade)
+    rail_w_dof, _, _, _, n_dofs = dof_numbering(nodes.size, sleeper_node, ballast)
+    t = res.step_times_s()
     segments = moving_segments(
         s.solver.moving_window,
         s.initial_state,
         [r.props for r in res.regions],
         1.0,
-        float(np.max(np.abs(res.speed_m_per_s(res.step_times_s())))),
-        res.leading_position_m(res.step_times_s()),
+        float(np.max(np.abs(res.speed_m_per_s(t)))),
+        res.leading_position_m(t),
         res.vehicle.wheel_offset_m,
         nodes,
         rail_w_dof,

@@ -77,6 +77,19 @@ class TrackMesh:
     n_dofs: int
 
 
+def dof_numbering(n_nodes: int, sleeper_node: np.ndarray, has_ballast: np.ndarray):
+    """DOFs numbered along the track, node by node: the rail's deflection and rotation, then
+    at a sleeper node the sleeper and (where ``has_ballast``, per sleeper) its ballast block.
+    Returns (rail w DOF per node, rail theta DOF per node, sleeper DOF, ballast DOF or -1,
+    number of DOFs)."""
+    per_node = np.full(n_nodes, 2, dtype=int)
+    per_node[sleeper_node] += 1 + has_ballast.astype(int)
+    w_dof = np.concatenate([[0], np.cumsum(per_node)[:-1]]).astype(int)
+    s_dof = w_dof[sleeper_node] + 2
+    b_dof = np.where(has_ballast, s_dof + 1, -1)
+    return w_dof, w_dof + 1, s_dof, b_dof, int(per_node.sum())
+
+
 def build_mesh(length_m: float, regions: list[Region]) -> TrackMesh:
     """Mesh ``length_m`` of track from the chainage origin ``regions[0].start_m``;
     ``regions[0]`` is the base track, later regions override it."""
@@ -84,25 +97,10 @@ def build_mesh(length_m: float, regions: list[Region]) -> TrackMesh:
     node_x, sleeper_node = rail_nodes(length_m, sleepers, regions)
     n_nodes = node_x.size
     seat_props = tuple(props_at(regions, x) for x in sleepers)
-    is_sleeper_node = np.full(n_nodes, -1)
-    is_sleeper_node[sleeper_node] = np.arange(sleepers.size)
 
-    # DOF numbering along the track.
-    w_dof = np.empty(n_nodes, dtype=int)
-    t_dof = np.empty(n_nodes, dtype=int)
-    s_dof = np.empty(sleepers.size, dtype=int)
-    b_dof = np.full(sleepers.size, -1, dtype=int)
-    n = 0
-    for i in range(n_nodes):
-        w_dof[i], t_dof[i] = n, n + 1
-        n += 2
-        k = is_sleeper_node[i]
-        if k >= 0:
-            s_dof[k] = n
-            n += 1
-            if not seat_props[k].rigid_subgrade:
-                b_dof[k] = n
-                n += 1
+    w_dof, t_dof, s_dof, b_dof, n = dof_numbering(
+        n_nodes, sleeper_node, np.array([not p.rigid_subgrade for p in seat_props], dtype=bool)
+    )
 
     n_el = n_nodes - 1
     return TrackMesh(
