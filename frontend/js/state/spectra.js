@@ -6,8 +6,10 @@
  * (`unavailable` true) the only option is the current value, marked as not checked. A current
  * value the service does not list stays selectable, marked, so the select never shows another
  * spectrum than the one the form sends. */
+const servedSpectra = (presets) => (presets && Array.isArray(presets.spectra) ? presets.spectra.filter((s) => s && s.name) : []);
+
 export function spectrumOptions(presets, current) {
-  const served = presets && Array.isArray(presets.spectra) ? presets.spectra.filter((s) => s && s.name) : [];
+  const served = servedSpectra(presets);
   const options = served.map((s) => [s.name, s.label || s.name]);
   const cur = current === undefined || current === null ? '' : String(current);
   if (!served.length) {
@@ -19,6 +21,5 @@ export function spectrumOptions(presets, current) {
 
 /** The served spectrum called `name`, or null. */
 export function spectrumByName(presets, name) {
-  const served = presets && Array.isArray(presets.spectra) ? presets.spectra : [];
-  return served.find((s) => s && s.name === name) || null;
+  return servedSpectra(presets).find((s) => s.name === name) || null;
 }
