@@ -281,12 +281,32 @@ def test_a_derivation_input_replaces_the_presets_value():
     assert dens.ballast_mass_kg == pytest.approx(mass, rel=1e-12)
 
 
-def test_rail_damping_frequencies_without_damping_are_a_warning():
-    """Frequencies given with a zero damping ratio have no effect; refusing them would break
-    the undamped tracks the physics tests build, so the run says so in its warnings."""
+def test_rail_damping_frequencies_without_damping_are_refused():
     track = {
         "preset": "zhai-2004",
         "rail": {"damping_ratio": 0.0, "damping_frequencies_Hz": [5, 50]},
     }
-    res = resolve(parse_scenario(_scenario(track)))
-    assert any("damping_frequencies_Hz" in w and "no effect" in w for w in res.warnings)
+    with pytest.raises(ScenarioError) as info:
+        resolve(parse_scenario(_scenario(track)))
+    assert [e["loc"] for e in info.value.errors] == [["track", "rail", "damping_frequencies_Hz"]]
+
+
+def test_a_track_given_in_full_warns_of_the_figures_without_effect():
+    """A track without a preset (e.g. a copy of a preset's figures, as the physics tests'
+    undamped tracks are) is not refused for the figures it cannot use, since refusing would
+    break such scenarios: the run names each one in its warnings instead."""
+    full = list_presets()["tracks"]["seed-ballasted"]["parameters"]
+    res = resolve(parse_scenario(_scenario(full)))
+    named = {w.split(" ")[0] for w in res.warnings if "has no effect" in w}
+    # Euler-Bernoulli rail: no shear figures, no area; the subgrade stiffness is given, so
+    # the K30 modulus beside it only documents eq. 21
+    assert named == {
+        "track.rail.shear_modulus_Pa",
+        "track.rail.shear_coefficient",
+        "track.rail.area_m2",
+        "track.subgrade.modulus_Pa_per_m",
+    }
+    assert (
+        res.regions[0].props
+        == resolve(parse_scenario(_scenario("seed-ballasted"))).regions[0].props
+    )

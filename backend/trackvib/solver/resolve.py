@@ -8,18 +8,22 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import ValidationError
 
 from . import defects as defect_registry
 from . import irregularity as irr
 from .contact import hertz_constant, linearised_stiffness
 from .errors import ErrorList
 from .scenario import (
+    DERIVED_FROM,
     CarSpec,
     ConsistSpec,
     MeasuredIrregularity,
     MovingLoadSpec,
     Scenario,
     SingleWheelSpec,
+    TrackOverrides,
+    TrackSpec,
     merge_overrides,
     parse_scenario,
     preset_track_dict,
@@ -119,7 +123,6 @@ _TRACK_REQUIRED = {
     "rail": [
         "E_Pa",
         "I_m4",
-        "area_m2",
         "mass_kg_per_m",
         "beam",
         "elements_per_bay",
@@ -142,7 +145,7 @@ def track_properties(d: dict, loc: list, errors: ErrorList) -> TrackProperties |
     rail, pad, sl = d.get("rail", {}), d.get("pad", {}), d.get("sleeper", {})
     bal, sub = d.get("ballast", {}), d.get("subgrade", {})
     if rail.get("beam") == "timoshenko":
-        for name in ("shear_modulus_Pa", "shear_coefficient"):
+        for name in TIMOSHENKO_ONLY:
             if rail.get(name) is None:
                 errors.add([*loc, "rail", name], "required for a Timoshenko beam")
     if len(errors.items) > n0:
@@ -197,7 +200,7 @@ def track_properties(d: dict, loc: list, errors: ErrorList) -> TrackProperties |
     return TrackProperties(
         E_Pa=rail["E_Pa"],
         I_m4=rail["I_m4"],
-        area_m2=rail["area_m2"],
+        area_m2=rail.get("area_m2") or 0.0,
         mass_kg_per_m=rail["mass_kg_per_m"],
         shear_modulus_Pa=rail.get("shear_modulus_Pa") or 0.0,
         shear_coefficient=rail.get("shear_coefficient") or 0.0,
@@ -222,6 +225,150 @@ def track_properties(d: dict, loc: list, errors: ErrorList) -> TrackProperties |
         subgrade_damping_Ns_per_m=sub.get("damping_Ns_per_m") or 0.0,
         rigid_subgrade=rigid,
     )
+
+
+# Rail figures only a Timoshenko beam uses (shear stiffness k G A, rotary inertia m I / A).
+TIMOSHENKO_ONLY = ("shear_modulus_Pa", "shear_coefficient", "area_m2")
+# What a rigid subgrade leaves out: the ballast block is fixed (no mass, no shear coupling
+# between blocks) and there is no subgrade spring or damper. A value other than 0 for one of
+# these cannot take effect.
+FIXED_BY_RIGID_SUBGRADE = (
+    ("ballast", "mass_kg"),
+    ("ballast", "density_kg_per_m3"),
+    ("ballast", "shear_stiffness_N_per_m"),
+    ("ballast", "shear_damping_Ns_per_m"),
+    ("subgrade", "stiffness_N_per_m"),
+    ("subgrade", "damping_Ns_per_m"),
+    ("subgrade", "modulus_Pa_per_m"),
+)
+_EQUATION = {"density_kg_per_m3": "17", "elastic_modulus_Pa": "18", "modulus_Pa_per_m": "21"}
+
+
+def fields_without_effect(merged: dict, given: dict, on_section: bool) -> list[tuple[list, str]]:
+    """The fields of ``given`` (track parameters given at one level: a track or a section's
+    overrides) that cannot take effect on the ``merged`` track: (path, why and the way out)."""
+    out: list[tuple[list, str]] = []
+    rail, g_rail = merged.get("rail", {}), given.get("rail", {})
+    if rail.get("beam") != "timoshenko":
+        for name in TIMOSHENKO_ONLY:
+            if name in g_rail:
+                out.append(
+                    (
+                        ["rail", name],
+                        "has no effect on an Euler-Bernoulli rail (only a Timoshenko beam uses "
+                        'it, for its shear stiffness and rotary inertia): set "rail": {"beam": '
+                        '"timoshenko"} to use it, or leave it out',
+                    )
+                )
+    if "damping_frequencies_Hz" in g_rail and rail.get("damping_ratio") == 0:
+        out.append(
+            (
+                ["rail", "damping_frequencies_Hz"],
+                'has no effect with "damping_ratio": 0 (no rail damping): give a damping_ratio '
+                "above 0 to use it, or leave it out",
+            )
+        )
+    flagged = set()
+    if merged.get("subgrade", {}).get("rigid"):
+        where = " on the track (it is the same on every section)" if on_section else ""
+        for group, name in FIXED_BY_RIGID_SUBGRADE:
+            if given.get(group, {}).get(name) not in (None, 0):
+                flagged.add((group, name))
+                out.append(
+                    (
+                        [group, name],
+                        'has no effect: the subgrade is rigid ("subgrade": {"rigid": true}), so '
+                        "the ballast spring stands on fixed ground (no ballast block mass, no "
+                        "shear coupling between blocks, no subgrade spring or damper). To use "
+                        f'it, set "subgrade": {{"rigid": false}}{where} with the subgrade\'s '
+                        "stiffness_N_per_m and damping_Ns_per_m and a ballast mass_kg above 0",
+                    )
+                )
+    for group, value, source in DERIVED_FROM:
+        g = given.get(group, {})
+        if source in g and value in g and (group, source) not in flagged:
+            out.append(
+                (
+                    [group, source],
+                    f"has no effect: {value} is given too and is used as it is ({source} only "
+                    f"derives it, eq. {_EQUATION[source]}): give one of them",
+                )
+            )
+    return out
+
+
+def _report_without_effect(
+    merged: dict, given: dict, loc: list, refuse: bool, errors: ErrorList, warnings: list
+) -> None:
+    """Refuse each given field that cannot take effect (``refuse``: an override of a preset or
+    of the base track), else warn (a track given in full, e.g. a copy of a preset's figures)."""
+    for path, why in fields_without_effect(merged, given, on_section=loc[0] == "sections"):
+        if refuse:
+            errors.add([*loc, *path], why)
+        else:
+            warnings.append(f"{'.'.join(str(p) for p in [*loc, *path])} {why}")
+
+
+def base_track(
+    spec: TrackSpec, errors: ErrorList, warnings: list
+) -> tuple[dict, TrackProperties | None]:
+    """The scenario's track: its merged dict and properties; every given field that cannot
+    take effect refused (on a preset) or warned about (a track given in full)."""
+    d = preset_track_dict(spec)
+    given = spec.model_dump(exclude_none=True)
+    given.pop("preset", None)
+    _report_without_effect(d, given, ["track"], spec.preset is not None, errors, warnings)
+    return d, track_properties(d, ["track"], errors)
+
+
+def section_track(
+    track_dict: dict,
+    base: TrackProperties,
+    over: TrackOverrides,
+    loc: list,
+    errors: ErrorList,
+    warnings: list,
+) -> TrackProperties | None:
+    """A section's properties: its overrides on the track; an override that cannot take
+    effect is refused, and so is a subgrade rigid on some sections only."""
+    merged = merge_overrides(track_dict, over)
+    _report_without_effect(merged, over.model_dump(exclude_none=True), loc, True, errors, warnings)
+    props = track_properties(merged, loc, errors)
+    if props is not None and props.rigid_subgrade != base.rigid_subgrade:
+        errors.add(
+            [*loc, "subgrade", "rigid"],
+            "a rigid subgrade must be the same on every section: set it on the track",
+        )
+    return props
+
+
+def check_track(track, section_tracks=()) -> tuple[str, ...]:
+    """Check a track (a preset name or a TrackSpec dict) and its sections' overrides
+    (TrackOverrides dicts) as a scenario's are checked: raise ScenarioError naming each field
+    (loc ``["track", ...]`` or ``["sections", i, "track", ...]``); return the warnings."""
+    errors, warnings = ErrorList(), []
+    try:
+        spec = TrackSpec.model_validate({"preset": track} if isinstance(track, str) else track)
+    except ValidationError as exc:
+        for e in exc.errors():
+            errors.add(["track", *e["loc"]], e["msg"].removeprefix("Value error, "))
+        errors.raise_if_any()
+    overs = []
+    for i, value in enumerate(section_tracks):
+        try:
+            overs.append(TrackOverrides.model_validate(value or {}))
+        except ValidationError as exc:
+            for e in exc.errors():
+                errors.add(
+                    ["sections", i, "track", *e["loc"]], e["msg"].removeprefix("Value error, ")
+                )
+    errors.raise_if_any()
+    track_dict, base = base_track(spec, errors, warnings)
+    if base is not None:
+        for i, over in enumerate(overs):
+            section_track(track_dict, base, over, ["sections", i, "track"], errors, warnings)
+    errors.raise_if_any()
+    return tuple(warnings)
 
 
 _CAR_REQUIRED = [
@@ -446,7 +593,7 @@ def _travel_m(s: Scenario, duration_s: float) -> float:
     return float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(knots)))
 
 
-def _sections_and_regions(s: Scenario, track_dict, base, errors: ErrorList):
+def _sections_and_regions(s: Scenario, track_dict, base, errors: ErrorList, warnings: list):
     """Sections sorted by chainage with their own track regions (no bounds checks yet)."""
     sections, regions = [], []
     seen = set()
@@ -463,9 +610,7 @@ def _sections_and_regions(s: Scenario, track_dict, base, errors: ErrorList):
             )
         sections.append((idx, sec))
         if base:
-            props = track_properties(
-                merge_overrides(track_dict, sec.track), [*loc, "track"], errors
-            )
+            props = section_track(track_dict, base, sec.track, [*loc, "track"], errors, warnings)
             if props is not None:
                 regions.append(Region(sec.start_m, sec.end_m, props))
     return sections, regions
@@ -503,13 +648,12 @@ def resolve(s: Scenario) -> Resolved:
             "required with a speed profile or at zero speed (it may be omitted only at a "
             "constant speed_kmh above 0, to run until the train has crossed every section)",
         )
-    track_dict = preset_track_dict(s.track)
-    base = track_properties(track_dict, ["track"], errors)
-    sec_specs, sec_regions = _sections_and_regions(s, track_dict, base, errors)
+    warnings: list[str] = []
+    track_dict, base = base_track(s.track, errors, warnings)
+    sec_specs, sec_regions = _sections_and_regions(s, track_dict, base, errors, warnings)
     vehicle = vehicle_model(s.vehicle, errors)
     errors.raise_if_any()
     extent = vehicle.wheel_extent_m
-    warnings: list[str] = []
 
     # The time step (it depends on the speed, the vehicle and the track, not on the geometry).
     all_regions = [Region(-math.inf, math.inf, base), *sec_regions]
@@ -618,8 +762,6 @@ def resolve(s: Scenario) -> Resolved:
     if not sections:
         sections = [implicit_section(x0, x1, start, extent, travel)]
     regions = [Region(x0, x1, base), *sec_regions]
-    if base.rigid_subgrade != all(r.props.rigid_subgrade for r in regions):
-        errors.add(["sections"], "a rigid subgrade must be the same on every section")
     if extent > L:
         errors.add(
             ["vehicle"],

@@ -496,14 +496,35 @@ def preset_vehicle_dict(spec: CarSpec) -> dict:
     return _deep_merge(base, {k: v for k, v in over.items() if v not in ({}, None)})
 
 
+# Values the solver derives when they are not given: (group, value, the input it is derived
+# from) of seed eq. 17 (ballast mass), 18 (ballast stiffness) and 21 (subgrade from K30).
+DERIVED_FROM: tuple[tuple[str, str, str], ...] = (
+    ("ballast", "mass_kg", "density_kg_per_m3"),
+    ("ballast", "stiffness_N_per_m", "elastic_modulus_Pa"),
+    ("subgrade", "stiffness_N_per_m", "modulus_Pa_per_m"),
+)
+
+
+def _merge_track(base: dict, over: dict) -> dict:
+    """Track overrides applied on a track dict. An input of a derivation given without the
+    value it derives replaces that value from below (preset or base track): the explicit input
+    takes effect (a density given on a preset that states a ballast mass derives the mass)."""
+    out = _deep_merge(base, over)
+    for group, value, source in DERIVED_FROM:
+        given = over.get(group, {})
+        if source in given and value not in given:
+            out.get(group, {}).pop(value, None)
+    return out
+
+
 def preset_track_dict(spec: TrackSpec) -> dict:
     """A track spec merged onto its preset (if any) as a plain dict."""
     base = track_preset(spec.preset) if spec.preset else {}
     over = spec.model_dump(exclude_none=True)
     over.pop("preset", None)
-    return _deep_merge(base, over)
+    return _merge_track(base, over)
 
 
 def merge_overrides(base: dict, overrides: TrackOverrides) -> dict:
     """Section overrides applied on a resolved track dict."""
-    return _deep_merge(base, overrides.model_dump(exclude_none=True))
+    return _merge_track(base, overrides.model_dump(exclude_none=True))
