@@ -73,6 +73,11 @@ def check_line(track: Any, sections: list[dict[str, Any]]) -> tuple[Any, list[di
             ]
             overrides = {}
         out.append({**sec, "track": overrides})
+    if not problems:  # each piece is well formed: now the overrides on the track, together
+        try:
+            solver_adapter.check_line_track(norm_track, [s["track"] for s in out])
+        except solver_adapter.ScenarioInvalidError as err:
+            problems += [LineProblem(e["loc"], e["msg"]) for e in err.errors]
     if problems:
         raise LineInvalidError(problems)
     return norm_track, out

@@ -259,3 +259,16 @@ def validate_track_overrides(value: Any) -> dict[str, Any]:
     except ValidationError as err:
         raise ScenarioInvalidError(_pydantic_errors(err)) from None
     return spec.model_dump(mode="json", exclude_none=True)
+
+
+def check_line_track(track: Any, section_tracks: list[dict[str, Any]]) -> None:
+    """A line's track and its sections' overrides checked together as a scenario's are (every
+    override must take effect: none on a rigid subgrade's spring, say); ScenarioInvalidError
+    with loc ``["track", ...]`` or ``["sections", i, "track", ...]``."""
+    from trackvib.solver.errors import ScenarioError
+    from trackvib.solver.resolve import check_track
+
+    try:
+        check_track(track, section_tracks)
+    except ScenarioError as err:
+        raise ScenarioInvalidError(err.errors) from None
