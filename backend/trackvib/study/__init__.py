@@ -10,12 +10,21 @@ No web, database or queue here (see docs/study.md). The API:
 - ``combined(margins_list) -> Margins``: the margins that suit every run of a study;
 - ``window_scenario(window, track=..., sections=..., vehicle=..., speed_kmh=...,
   irregularity=None, extra=None) -> dict``: the scenario of one window x run, with
-  ``RecordedProfile(chainage_m, level_mm)`` for a recording;
+  ``RecordedProfile(chainage_m, level_mm, run_in_profile=None)`` for a recording
+  (``run_in_profile``: one of ``RUN_IN_PROFILES``, what the margins meet beyond it);
+- ``unmeasured_stretches(profile, windows) -> [(start_m, end_m)]``: where no measured
+  geometry existed (margins only);
 - ``stitch_sections(line_sections, pieces) -> list[dict]`` and
   ``stitch_envelope(pieces) -> dict``, with ``pieces`` a list of (Window, result dict).
 """
 
-from .scenario import RecordedProfile, window_scenario
+from .scenario import (
+    DEFAULT_RUN_IN_PROFILE,
+    RUN_IN_PROFILES,
+    RecordedProfile,
+    unmeasured_stretches,
+    window_scenario,
+)
 from .stitch import (
     ENVELOPE_QUANTITIES,
     SECTION_MAXIMA,
@@ -36,11 +45,13 @@ from .windows import (
 )
 
 __all__ = [
+    "DEFAULT_RUN_IN_PROFILE",
     "DEFAULT_WINDOW_M",
     "ENVELOPE_QUANTITIES",
     "SECTION_MAXIMA",
     "SECTION_MINIMA",
     "Margins",
+    "RUN_IN_PROFILES",
     "RecordedProfile",
     "Window",
     "WindowPlan",
@@ -51,5 +62,6 @@ __all__ = [
     "plan_windows",
     "stitch_envelope",
     "stitch_sections",
+    "unmeasured_stretches",
     "window_scenario",
 ]

@@ -4,6 +4,7 @@ clipped to it, the vehicle and speed, and the rail profile at its true chainage.
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,31 +13,132 @@ from .windows import Window, margins_for
 
 TOL_M = 1e-6  # pieces shorter than this are dropped, m (as solver/coverage.py's TOL_M)
 
+# What a window meets where its model reaches beyond the recording (docs/study.md, "Outside
+# the recording"): "flat" = zero at the model end, a raised-cosine taper to the recording's
+# edge value; "mirrored" = the recording reflected about its edge sample. One list, served to
+# the API (the study request's ``run_in_profile``).
+RUN_IN_PROFILES = ("flat", "mirrored")
+DEFAULT_RUN_IN_PROFILE = "flat"
+# Sample spacing of the flat taper, m (chosen, assumed): the solver interpolates linearly; over
+# a taper of L metres the chord error is below edge * (pi / L)^2 * h^2 / 16, under 1e-4 of the
+# edge value for L >= 10 m.
+TAPER_SPACING_M = 0.25
+
 
 @dataclass(frozen=True)
 class RecordedProfile:
     """A recorded longitudinal level along the line: chainage (m, increasing) and level (mm,
-    positive = dip, as the solver's measured profiles)."""
+    positive = dip, as the solver's measured profiles).
+
+    ``run_in_profile`` says what a model stretch meets beyond the recording's ends: None (the
+    recording must cover it), ``"flat"`` or ``"mirrored"`` (RUN_IN_PROFILES)."""
 
     chainage_m: np.ndarray
     level_mm: np.ndarray
+    run_in_profile: str | None = None
 
-    def cut(self, from_m: float, to_m: float) -> list[list[float]]:
-        """The samples covering [from_m, to_m] (one sample beyond each end where there is one,
-        so interpolation covers the ends), as the solver's ``profile`` pairs at their true
-        chainage. Raises ValueError if the recording does not cover the stretch."""
+    def __post_init__(self) -> None:
         x = np.asarray(self.chainage_m, dtype=float)
         z = np.asarray(self.level_mm, dtype=float)
         if x.ndim != 1 or x.shape != z.shape or x.size < 2:
             raise ValueError("a recorded profile needs two equal 1-D arrays of 2 or more samples")
-        if x[0] > from_m + 1e-9 or x[-1] < to_m - 1e-9:
+        if not np.all(np.diff(x) > 0):
+            raise ValueError("a recorded profile's chainages must be strictly increasing")
+        if self.run_in_profile is not None and self.run_in_profile not in RUN_IN_PROFILES:
+            raise ValueError(
+                f"run_in_profile must be one of {', '.join(RUN_IN_PROFILES)}, "
+                f"got {self.run_in_profile!r}"
+            )
+        object.__setattr__(self, "chainage_m", x)
+        object.__setattr__(self, "level_mm", z)
+
+    @property
+    def start_m(self) -> float:
+        return float(self.chainage_m[0])
+
+    @property
+    def end_m(self) -> float:
+        return float(self.chainage_m[-1])
+
+    def covers(self, from_m: float, to_m: float) -> bool:
+        """Whether measured geometry exists over all of [from_m, to_m]."""
+        return self.start_m <= from_m + 1e-9 and self.end_m >= to_m - 1e-9
+
+    def unmeasured(self, from_m: float, to_m: float) -> list[tuple[float, float]]:
+        """The parts of [from_m, to_m] beyond the recording's ends, m (at most two)."""
+        out = []
+        if from_m < self.start_m - 1e-9:
+            out.append((from_m, min(self.start_m, to_m)))
+        if to_m > self.end_m + 1e-9:
+            out.append((max(self.end_m, from_m), to_m))
+        return out
+
+    def cut(self, from_m: float, to_m: float) -> list[list[float]]:
+        """The samples covering [from_m, to_m] (one sample beyond each end where there is one,
+        so interpolation covers the ends), as the solver's ``profile`` pairs at their true
+        chainage; beyond the recording's ends, the ``run_in_profile``'s samples. Raises
+        ValueError if the recording does not cover the stretch and no run_in_profile is set."""
+        x, z = self.chainage_m, self.level_mm
+        if not self.covers(from_m, to_m) and self.run_in_profile is None:
             raise ValueError(
                 f"the window models {from_m:g} to {to_m:g} m but the recording covers only "
                 f"{x[0]:g} to {x[-1]:g} m"
             )
         i0 = max(0, int(np.searchsorted(x, from_m, side="right")) - 1)
         i1 = min(x.size, int(np.searchsorted(x, to_m, side="left")) + 1)
-        return np.column_stack([x[i0:i1], z[i0:i1]]).tolist()
+        xs, zs = [x[i0:i1]], [z[i0:i1]]
+        if from_m < x[0] - 1e-9:
+            d, v = self._outside(x[0] - from_m, front=True)
+            xs.insert(0, x[0] - d[::-1])
+            zs.insert(0, v[::-1])
+        if to_m > x[-1] + 1e-9:
+            d, v = self._outside(to_m - x[-1], front=False)
+            xs.append(x[-1] + d)
+            zs.append(v)
+        return np.column_stack([np.concatenate(xs), np.concatenate(zs)]).tolist()
+
+    def _outside(self, length_m: float, front: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Samples beyond one end of the recording: distances d from its edge sample (0 < d,
+        increasing, the last at or beyond ``length_m``) and their levels, mm."""
+        x, z = self.chainage_m, self.level_mm
+        if not front:  # the far end seen from its edge: distances into the recording
+            x, z = x[-1] - x[::-1], z[::-1]
+        else:
+            x = x - x[0]
+        if self.run_in_profile == "flat":
+            # zero at length_m (the model end), the edge value at d = 0, a raised cosine
+            # between: continuous in value at the edge, in value and slope at the model end
+            n = max(1, math.ceil(length_m / TAPER_SPACING_M - 1e-9))
+            d = length_m * np.arange(1, n + 1) / n
+            return d, z[0] * 0.5 * (1.0 + np.cos(np.pi * d / length_m))
+        # mirrored: the even periodic extension (period 2 L), sample by sample, so the
+        # reflected profile interpolates exactly as the recording does
+        span = float(x[-1])
+        reps = math.ceil(length_m / (2 * span)) + 1
+        d = np.unique(
+            np.concatenate([2 * k * span + s * x for k in range(reps) for s in (1.0, -1.0)])
+        )
+        d = d[d > 1e-9]
+        d = d[: int(np.searchsorted(d, length_m - 1e-9)) + 1]
+        t = np.mod(d, 2 * span)
+        t = np.where(t > span, 2 * span - t, t)
+        return d, np.interp(t, x, z)
+
+
+def unmeasured_stretches(
+    profile: RecordedProfile, windows: tuple[Window, ...] | list[Window]
+) -> list[tuple[float, float]]:
+    """The union of the windows' model stretches beyond the recording, m, merged and sorted:
+    where a study met no measured geometry (its run-in and run-out only: window_scenario
+    refuses an own stretch the recording does not cover)."""
+    pieces = sorted(p for w in windows for p in profile.unmeasured(w.model_from_m, w.model_to_m))
+    merged: list[tuple[float, float]] = []
+    for a, b in pieces:
+        if merged and a <= merged[-1][1] + 1e-9:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], b))
+        else:
+            merged.append((a, b))
+    return merged
 
 
 def _clip(sections: list[dict], lo: float, hi: float, assess: bool) -> list[dict]:
@@ -73,7 +175,8 @@ def window_scenario(
       longer ones, from ``combined``): the leading wheel starts with the last wheel
       ``boundary_m`` from the rail start, and the run lasts until the last wheel is
       ``tail_m`` past the own stretch;
-    - ``irregularity``: a RecordedProfile (cut to the model stretch at its true chainage), a
+    - ``irregularity``: a RecordedProfile (cut to the model stretch at its true chainage; it
+      must cover the own stretch, and its ``run_in_profile`` fills the margins beyond it), a
       random-irregularity spec (``{"spectrum", "seed", ...}``: passed on as it is; the solver
       evaluates the PSD components at the true chainage, so every window meets the same rail),
       or None (smooth rail);
@@ -107,6 +210,12 @@ def window_scenario(
         "duration_s": (end - start) / v,
     }
     if isinstance(irregularity, RecordedProfile):
+        if not irregularity.covers(window.from_m, window.to_m):
+            raise ValueError(
+                f"window {window.index} reports {window.from_m:g} to {window.to_m:g} m but the "
+                f"recording covers only {irregularity.start_m:g} to {irregularity.end_m:g} m: "
+                "no measured geometry would be assessed there"
+            )
         scenario["irregularity"] = {"profile": irregularity.cut(x0, x1)}
     elif irregularity is not None:
         scenario["irregularity"] = copy.deepcopy(irregularity)
