@@ -179,6 +179,30 @@ def study_windows(windows: list[dict[str, Any]]):
 WINDOW_OUTPUT_INTERVAL_S = 0.005
 
 
+def run_in_profiles() -> tuple[tuple[str, ...], str]:
+    """What a study window meets beyond its recording: the names (``study.RUN_IN_PROFILES``)
+    and the default."""
+    from trackvib import study
+
+    return study.RUN_IN_PROFILES, study.DEFAULT_RUN_IN_PROFILE
+
+
+def study_unmeasured(
+    windows, profile: tuple[Any, Any], run_in_profile: str
+) -> tuple[dict[int, list[dict[str, float]]], list[dict[str, float]]]:
+    """Where a study's windows model rail beyond the recording (chainage_m, level_mm): per
+    window index, and merged over the study; ``{"start_m", "end_m"}`` each."""
+    from trackvib import study
+
+    rec = study.RecordedProfile(*profile, run_in_profile)
+
+    def out(pieces) -> list[dict[str, float]]:
+        return [{"start_m": float(a), "end_m": float(b)} for a, b in pieces]
+
+    per_window = {w.index: out(rec.unmeasured(w.model_from_m, w.model_to_m)) for w in windows}
+    return per_window, out(study.unmeasured_stretches(rec, windows))
+
+
 def study_window_scenario(
     window,
     track: Any,
@@ -187,12 +211,16 @@ def study_window_scenario(
     speed_kmh: float,
     profile: tuple[Any, Any] | dict[str, Any] | None,
     run: int,
+    run_in_profile: str | None = None,
 ) -> dict[str, Any]:
     """The scenario of one window x run. ``profile``: (chainage_m, level_mm) arrays of a
-    recording, a random-irregularity spec, or None. Raises ScenarioInvalidError."""
+    recording (``run_in_profile``: what the margins meet beyond it, None: it must cover the
+    model), a random-irregularity spec, or None. Raises ScenarioInvalidError."""
     from trackvib import study
 
-    irregularity = study.RecordedProfile(*profile) if isinstance(profile, tuple) else profile
+    irregularity = (
+        study.RecordedProfile(*profile, run_in_profile) if isinstance(profile, tuple) else profile
+    )
     try:
         return study.window_scenario(
             window,

@@ -3,7 +3,7 @@ then store the study and one queued job per window x run, in one transaction."""
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from sqlalchemy.orm import Session
@@ -13,7 +13,7 @@ from trackvib.service.errors import RefusalError, detail_item
 from trackvib.service.models import LimitSetRow, StudyRow
 from trackvib.service.request_checks import check_scenario, limit_set_or_422
 from trackvib.service.studies import inputs
-from trackvib.service.studies.schemas import StudyCreate
+from trackvib.service.studies.schemas import DEFAULT_RUN_IN_PROFILE, StudyCreate
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,10 @@ class Planned:
     limit_set: LimitSetRow | None
     from_m: float  # the range, widened to whole sections
     to_m: float
+    run_in_profile: str | None = None  # beyond the recording (None: no recording)
+    # per window index, and merged: where the windows model rail beyond the recording
+    unmeasured: dict[int, list[dict[str, float]]] = field(default_factory=dict)
+    unmeasured_stretches: list[dict[str, float]] = field(default_factory=list)
 
     @property
     def solver_seconds(self) -> float:
@@ -60,8 +64,12 @@ def plan(session: Session, body: StudyCreate, settings) -> Planned:
     except solver_adapter.ScenarioInvalidError as err:
         raise _invalid(err, ["body"]) from err
     profile: Any = None
+    run_in, unmeasured = None, ({}, [])
     if recording is not None:
         profile = inputs.recording_profile(session, recording.id)
+        inputs.recording_covers(line, recording, profile[0], from_m, to_m)
+        run_in = body.run_in_profile or DEFAULT_RUN_IN_PROFILE
+        unmeasured = solver_adapter.study_unmeasured(study_plan.windows, profile, run_in)
     elif body.irregularity is not None:
         # the solver evaluates the seeded PSD components at the true chainage: every window
         # meets the same rail
@@ -71,12 +79,17 @@ def plan(session: Session, body: StudyCreate, settings) -> Planned:
         for w in study_plan.windows:
             try:
                 data = solver_adapter.study_window_scenario(
-                    w, line.track, line.sections, run["vehicle"], run["speed_kmh"], profile, r
-                )
+                    w, line.track, line.sections, run["vehicle"], run["speed_kmh"], profile, r,
+                    run_in,
+                )  # fmt: skip
             except solver_adapter.ScenarioInvalidError as err:
                 raise _invalid(err, ["body"]) from err
             scenarios[(w.index, r)] = check_scenario(data, settings, ["body", "runs", r])
-    return Planned(line, recording, study_plan, scenarios, limit_set, from_m, to_m)
+    per_window, stretches = unmeasured
+    return Planned(
+        line, recording, study_plan, scenarios, limit_set, from_m, to_m,
+        run_in_profile=run_in, unmeasured=per_window, unmeasured_stretches=stretches,
+    )  # fmt: skip
 
 
 def _invalid(err: solver_adapter.ScenarioInvalidError, loc: list) -> RefusalError:
@@ -108,6 +121,8 @@ def estimate(planned: Planned, settings) -> dict[str, Any]:
         "margins": planned.plan.margins.to_dict(),
         "from_m": planned.from_m,
         "to_m": planned.to_m,
+        "run_in_profile": planned.run_in_profile,
+        "unmeasured_stretches": planned.unmeasured_stretches,
     }
 
 
@@ -140,8 +155,13 @@ def store(
             **planned.plan.margins.to_dict(),
             "requested_from_m": body.from_m,
             "requested_to_m": body.to_m,
+            "run_in_profile": planned.run_in_profile,
+            "unmeasured_stretches": planned.unmeasured_stretches,
         },
-        windows=[asdict(w) for w in planned.plan.windows],
+        windows=[
+            {**asdict(w), "unmeasured_stretches": planned.unmeasured.get(w.index, [])}
+            for w in planned.plan.windows
+        ],
         status="queued",
         model_version=solver_adapter.model_version(),
         submitted_by=submitted_by,

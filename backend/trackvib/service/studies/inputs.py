@@ -93,6 +93,56 @@ def recording_profile(session: Session, recording_id: int) -> tuple[np.ndarray, 
     )
 
 
+def recording_covers(
+    line: LineInput,
+    recording: RecordingInput,
+    chainage_m: np.ndarray,
+    from_m: float,
+    to_m: float,
+) -> None:
+    """422 unless the recording covers the studied range ``[from_m, to_m]`` (already widened
+    to whole sections): a section is assessed on measured geometry only, so only the windows'
+    run-ins and run-outs may reach beyond the recording (the study's ``run_in_profile``). The
+    refusal names the range field at fault and the sections, and says the way out."""
+    x0, x1 = float(chainage_m[0]), float(chainage_m[-1])
+    tol = 1e-6  # m
+    what = f"recording {recording.id} ({recording.name!r}, {x0:g} to {x1:g} m)"
+    inside = [s for s in line.sections if s["end_m"] > from_m and s["start_m"] < to_m]
+
+    def refuse(field: str, cut: list[dict], gap: str, way: dict | None, edge: str) -> Exception:
+        names = ", ".join(s["id"] for s in cut)
+        who = f"section{'s' if len(cut) > 1 else ''} {names}" if cut else "the range"
+        start, one = field == "from_m", len(cut) <= 1
+        where = ("starts before" if one else "start before") if start else "run past the end of"
+        where = where.replace("run ", "runs ") if one and not start else where
+        fix = "use a recording that covers it"
+        if way is not None:
+            fix = (
+                f"{'start' if start else 'end'} the study at {way[edge]:g} m (section "
+                f"{way['id']}) or {fix}"
+            )
+        return refusal(
+            422,
+            f"{who} {where} {what}: no measured geometry for {gap}, where the study would "
+            f"assess the track; {fix}",
+            ["body", field],
+            "range_not_recorded",
+        )
+
+    if from_m < x0 - tol:
+        later = [s for s in inside if s["start_m"] >= x0 - tol]
+        cut = [s for s in inside if s["start_m"] < x0 - tol]
+        raise refuse(
+            "from_m", cut, f"{from_m:g} to {x0:g} m", later[0] if later else None, "start_m"
+        )
+    if to_m > x1 + tol:
+        earlier = [s for s in inside if s["end_m"] <= x1 + tol]
+        cut = [s for s in inside if s["end_m"] > x1 + tol]
+        raise refuse(
+            "to_m", cut, f"{x1:g} to {to_m:g} m", earlier[-1] if earlier else None, "end_m"
+        )
+
+
 def whole_sections(line: LineInput, from_m: float, to_m: float) -> tuple[float, float]:
     """The range widened to whole sections: a section the range cuts is studied whole, so that
     every section of the range can come out assessed. 422 if no section lies in the range."""

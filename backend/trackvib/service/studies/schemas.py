@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from trackvib.service import solver_adapter
 from trackvib.service.schemas import AlertLevel, JobStatus
 
 SPECTRA = solver_adapter.spectrum_names()
+RUN_IN_PROFILES, DEFAULT_RUN_IN_PROFILE = solver_adapter.run_in_profiles()
+RunInProfile = Literal[RUN_IN_PROFILES]  # type: ignore[valid-type]
 MAX_RUNS = 10
 
 STUDY_EXAMPLE: dict[str, Any] = {
@@ -67,6 +69,14 @@ class StudyCreate(_In):
     from_m: Annotated[float, Field(ge=-1e7, le=1e7, allow_inf_nan=False)]
     to_m: Annotated[float, Field(ge=-1e7, le=1e7, allow_inf_nan=False)]
     recording_id: Annotated[int, Field(ge=1)] | None = None
+    run_in_profile: RunInProfile | None = Field(
+        None,
+        description=(
+            "with a recording: the rail profile where a window's run-in or run-out reaches "
+            f"beyond it ({' or '.join(RUN_IN_PROFILES)}; default {DEFAULT_RUN_IN_PROFILE}); "
+            "docs/study.md"
+        ),
+    )
     irregularity: StudyIrregularity | None = Field(
         None, description="a random profile when there is no recording; none: smooth rail"
     )
@@ -77,6 +87,13 @@ class StudyCreate(_In):
         None, description="length of each window's own stretch, m; default chosen by the planner"
     )
     traffic: list[TrafficIn] | None = None
+
+    @field_validator("run_in_profile")
+    @classmethod
+    def _with_a_recording(cls, value: str | None, info: ValidationInfo) -> str | None:
+        if value is not None and info.data.get("recording_id") is None:
+            raise ValueError("run_in_profile applies to a recording: give a recording_id too")
+        return value
 
     @model_validator(mode="after")
     def _checks(self):
@@ -103,6 +120,17 @@ class MarginsOut(BaseModel):
     basis: str
 
 
+class StretchOut(BaseModel):
+    start_m: float
+    end_m: float
+
+
+UNMEASURED = (
+    "stretches of the windows' run-ins and run-outs beyond the recording, m, where the "
+    "run_in_profile stood in for measured geometry (never inside a studied section)"
+)
+
+
 class WindowOut(BaseModel):
     window: int
     run: int
@@ -114,6 +142,7 @@ class WindowOut(BaseModel):
     status: JobStatus
     progress: float
     error: str | None = None
+    unmeasured_stretches: list[StretchOut] = Field(default_factory=list, description=UNMEASURED)
 
 
 class FailedWindowOut(BaseModel):
@@ -148,6 +177,8 @@ class StudyOut(BaseModel):
     requested_to_m: float
     recording_id: int | None
     recorded_on: str | None
+    run_in_profile: str | None = Field(description="beyond the recording (None: no recording)")
+    unmeasured_stretches: list[StretchOut] = Field(description=UNMEASURED)
     irregularity: dict[str, Any] | None
     runs: list[RunOut]
     traffic: list[dict[str, Any]] | None
@@ -180,6 +211,8 @@ class EstimateOut(BaseModel):
     margins: MarginsOut
     from_m: float
     to_m: float
+    run_in_profile: str | None = Field(description="beyond the recording (None: no recording)")
+    unmeasured_stretches: list[StretchOut] = Field(description=UNMEASURED)
 
 
 class SectionRunOut(BaseModel):

@@ -101,6 +101,8 @@ def study_out(session: Session, study: StudyRow, windows: bool = False) -> dict[
         "requested_to_m": study.margins.get("requested_to_m", study.to_m),
         "recording_id": study.recording_id,
         "recorded_on": study.recorded_on,
+        "run_in_profile": study.margins.get("run_in_profile"),
+        "unmeasured_stretches": study.margins.get("unmeasured_stretches") or [],
         "irregularity": study.irregularity,
         "runs": [_run_entry(r, run) for r, run in enumerate(study.runs)],
         "traffic": study.traffic,
@@ -148,6 +150,10 @@ def study_out(session: Session, study: StudyRow, windows: bool = False) -> dict[
                 "status": shown_status(j),
                 "progress": j.progress or 0.0,
                 "error": j.error,
+                "unmeasured_stretches": plan_windows.get(j.window_index, {}).get(
+                    "unmeasured_stretches"
+                )
+                or [],
             }
             for j in jobs
         ]
