@@ -62,7 +62,7 @@ class RecordedProfile:
 
     def covers(self, from_m: float, to_m: float) -> bool:
         """Whether measured geometry exists over all of [from_m, to_m]."""
-        return self.start_m <= from_m + 1e-9 and self.end_m >= to_m - 1e-9
+        return self.start_m <= from_m + TOL_M and self.end_m >= to_m - TOL_M
 
     def unmeasured(self, from_m: float, to_m: float) -> list[tuple[float, float]]:
         """The parts of [from_m, to_m] beyond the recording's ends, m (at most two)."""
@@ -115,9 +115,8 @@ class RecordedProfile:
         # reflected profile interpolates exactly as the recording does
         span = float(x[-1])
         reps = math.ceil(length_m / (2 * span)) + 1
-        d = np.unique(
-            np.concatenate([2 * k * span + s * x for k in range(reps) for s in (1.0, -1.0)])
-        )
+        folds = [2 * k * span + s * x for k in range(reps) for s in (1.0, -1.0)]
+        d = np.unique(np.round(np.concatenate(folds), 9))  # a fold's edge sample once
         d = d[d > 1e-9]
         d = d[: int(np.searchsorted(d, length_m - 1e-9)) + 1]
         t = np.mod(d, 2 * span)
