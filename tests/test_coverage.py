@@ -34,8 +34,8 @@ def test_run_stretch_none_when_train_moves_less_than_its_length():
         (0.0, 40.0, False, (30.0, 40.0), "covered from 30.0 m"),
         (50.0, 70.0, False, (50.0, 60.0), "covered up to 60.0 m"),
         (20.0, 70.0, False, (30.0, 60.0), "covered 30.0 to 60.0 m"),
-        (140.0, 150.0, False, None, "covered up to 60.0 m"),
-        (0.0, 10.0, False, None, "covered from 30.0 m"),
+        (140.0, 150.0, False, None, "not reached"),
+        (0.0, 10.0, False, None, "not reached"),
         (30.0, 60.0, True, (30.0, 60.0), "covered"),
     ],
 )
@@ -84,7 +84,10 @@ def test_repro_section_never_reached_is_not_assessed(repro):
     s9 = secs["S9"]
     assert s9["assessed"] is False
     assert s9["covered_from_m"] is None and s9["covered_to_m"] is None
-    assert s9["coverage_note"] == f"covered up to {last_end:.1f} m"
+    # S9 starts at 140 m, beyond the last wheel's last position: "not reached", not "covered
+    # up to" a chainage before the section starts
+    assert last_end < 140
+    assert s9["coverage_note"] == "not reached"
     # S2 (60-140 m) is only partly covered: up to where the last wheel got
     assert secs["S2"]["assessed"] is False
     assert secs["S2"]["covered_from_m"] == 60.0
@@ -95,7 +98,7 @@ def test_repro_section_never_reached_is_not_assessed(repro):
     assert secs["S1"]["max_rail_deflection_mm"] is not None  # maxima are still reported
     warnings = repro["run"]["warnings"]
     assert any(
-        w.startswith("section S9 (140 to 150 m) not assessed: covered up to") for w in warnings
+        w.startswith("section S9 (140 to 150 m) not assessed: not reached") for w in warnings
     )
     assert [d["reached"] for d in repro["inputs"]["defects"]] == [False]
     assert any("rail_dip at 144.5 to 145.5 m) not reached" in w for w in warnings)

@@ -58,16 +58,16 @@ def section_coverage(run: Stretch | None, start_m: float, end_m: float) -> Secti
 
 
 def coverage_note(cov: SectionCoverage, run: Stretch | None) -> str:
-    """What was covered, in words: "covered up to 80.6 m", "covered 12.0 to 40.0 m"."""
+    """What was covered, in words: "covered up to 80.6 m", "covered 12.0 to 40.0 m", or "not
+    reached" for a section that lies wholly beyond (or behind) the stretch every wheel passed
+    (a chainage outside the section would read as if part of it were covered)."""
     if cov.assessed:
         return "covered"
     c = cov.covered
     if c is None:
         if run is None:
             return "no stretch of track was covered"
-        if run.to_m <= cov.start_m + TOL_M:
-            return f"covered up to {run.to_m:.1f} m"
-        return f"covered from {run.from_m:.1f} m"
+        return "not reached"
     late = c.from_m > cov.start_m + TOL_M
     early = c.to_m < cov.end_m - TOL_M
     if late and early:
