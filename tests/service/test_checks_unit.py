@@ -129,3 +129,54 @@ def test_minmax_decimation_keeps_every_peak():
     assert yd.max() == 9.0 and yd.min() == -9.0
     assert np.all(np.diff(td) >= 0)
     assert arrays.minmax_decimate(t[:100], y[:100], 500)[1].shape == (100,)
+
+
+def _partly(**kw):
+    """A section 0-10 m not assessed: every wheel passed none of it."""
+    return section(assessed=False, covered_from_m=None, covered_to_m=None, **kw)
+
+
+# sleepers at 0.6 m; a wheel passed over the first four (their wheel-rail force is set)
+ENV_X = [0.3 + 0.6 * i for i in range(17)]
+ENV = {
+    "x_m": ENV_X,
+    "wheel_rail_force_max_kN": [110.0] * 4 + [None] * 13,
+    "ballast_displacement_mm": [0.5, 4.2, 1.0, 0.2] + [9.0] * 13,  # 9 mm: never loaded
+    "rail_deflection_mm": [1.0, 1.5, 1.2, 0.9] + [20.0] * 13,
+}
+
+
+def test_partly_covered_section_raises_what_was_exceeded_where_a_wheel_passed():
+    sec = _partly(max_ballast_displacement_mm=9.0, max_rail_deflection_mm=20.0)
+    out = {c.quantity: c for c in checks.evaluate({}, [sec], DEFAULT, ENV)}
+    ballast = out["ballast_displacement_mm"]
+    # 4.2 mm on a loaded sleeper: above the default immediate action level (4.0 mm)
+    assert DEFAULT["ballast_displacement_mm"]["immediate_action"] <= 4.2
+    assert ballast.assessed is False and ballast.level == "immediate_action"
+    assert ballast.value == 4.2  # the worst where a wheel passed, not the 9 mm beyond
+    assert "partly covered: the rest was not checked" in ballast.note
+    assert ballast.note.startswith("not assessed: ")  # the coverage words come first
+    assert "partly covered" in checks.alert_message(ballast)
+    # rail deflection 1.5 mm where loaded: no level, and still not assessed (never OK)
+    rail = out["rail_deflection_mm"]
+    assert rail.level is None and rail.assessed is False and rail.value == 1.5
+
+
+def test_partly_covered_section_uses_the_true_peak_when_it_lies_where_a_wheel_passed():
+    rule = {"rail_deflection_mm": {"alert": 1.55, "intervention": 50, "immediate_action": 60}}
+    peak_on_loaded = _partly(max_rail_deflection_mm=1.6, max_rail_deflection_at_m=ENV_X[1])
+    (chk,) = checks.evaluate({}, [peak_on_loaded], rule, ENV)
+    assert chk.value == 1.6 and chk.level == "alert"
+    peak_beyond = _partly(max_rail_deflection_mm=20.0, max_rail_deflection_at_m=ENV_X[8])
+    (chk,) = checks.evaluate({}, [peak_beyond], rule, ENV)
+    assert chk.value == 1.5 and chk.level is None
+
+
+def test_section_no_wheel_reached_raises_nothing():
+    env = {**ENV, "wheel_rail_force_max_kN": [None] * 17}
+    sec = _partly(max_ballast_displacement_mm=9.0, coverage_note="not reached")
+    out = checks.evaluate({}, [sec], DEFAULT, env)
+    assert out and all(c.level is None and c.assessed is False for c in out)
+    ballast = next(c for c in out if c.quantity == "ballast_displacement_mm")
+    assert ballast.note.startswith("not assessed: not reached")
+    assert "partly covered" not in ballast.note

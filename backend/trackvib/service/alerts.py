@@ -38,10 +38,11 @@ class AlertTransitionError(Exception):
 def raise_alerts(
     session: Session, job_id: int, flagged: Iterable[tuple[CheckRow, checks.Check]]
 ) -> list[AlertRow]:
-    """One open alert per assessed check that reached a level (check rows already added)."""
+    """One open alert per check that reached a level (check rows already added), including a
+    level exceeded on the covered part of a section not assessed (its message says so)."""
     out = []
     for crow, chk in flagged:
-        if chk.level is None or not chk.assessed:
+        if chk.level is None:
             continue
         if crow.id is None:
             session.flush()

@@ -29,6 +29,10 @@ class QuantitySpec:
     modes: tuple[str, ...] = ("fixed",)  # allowed comparison modes, see MODES
     contact_loss: bool = False  # a section's contact loss (Q = 0) raises the level
     applies_to: str = "response"  # see APPLIES_TO; geometry: ``source`` is a quality key
+    # the result's per-sleeper envelope this quantity is read from along the track (None: none)
+    envelope: str | None = None
+    # the section key of the chainage where ``source`` was reached (None: not reported)
+    at: str | None = None
 
     def __post_init__(self) -> None:
         if self.applies_to not in APPLIES_TO:
@@ -50,6 +54,7 @@ class QuantitySpec:
             "modes": list(self.modes),
             "contact_loss": self.contact_loss,
             "applies_to": self.applies_to,
+            "envelope": self.envelope,
         }
 
 
@@ -57,7 +62,13 @@ QUANTITIES: dict[str, QuantitySpec] = {
     q.name: q
     for q in (
         QuantitySpec(
-            "rail_deflection_mm", "max_rail_deflection_mm", "mm", "above", "rail deflection"
+            "rail_deflection_mm",
+            "max_rail_deflection_mm",
+            "mm",
+            "above",
+            "rail deflection",
+            envelope="rail_deflection_mm",
+            at="max_rail_deflection_at_m",
         ),
         QuantitySpec(
             "sleeper_displacement_mm",
@@ -65,6 +76,7 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "mm",
             "above",
             "sleeper displacement",
+            envelope="sleeper_displacement_mm",
         ),
         QuantitySpec(
             "ballast_displacement_mm",
@@ -72,6 +84,7 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "mm",
             "above",
             "ballast displacement",
+            envelope="ballast_displacement_mm",
         ),
         QuantitySpec(
             "wheel_rail_force_kN",
@@ -80,6 +93,8 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "above",
             "peak wheel-rail force",
             ("fixed", "en14363"),
+            envelope="wheel_rail_force_max_kN",
+            at="max_wheel_rail_force_at_m",
         ),
         QuantitySpec(
             "min_wheel_rail_force_kN",
@@ -89,9 +104,16 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "minimum wheel-rail force",
             ("fixed", "fraction_of_static"),
             contact_loss=True,
+            envelope="wheel_rail_force_min_kN",
+            at="min_wheel_rail_force_at_m",
         ),
         QuantitySpec(
-            "ballast_pressure_kPa", "max_ballast_pressure_kPa", "kPa", "above", "ballast pressure"
+            "ballast_pressure_kPa",
+            "max_ballast_pressure_kPa",
+            "kPa",
+            "above",
+            "ballast pressure",
+            envelope="ballast_pressure_kPa",
         ),
         QuantitySpec(
             "subgrade_pressure_kPa",
@@ -99,6 +121,7 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "kPa",
             "above",
             "subgrade pressure",
+            envelope="subgrade_pressure_kPa",
         ),
         # EN 13848 track geometry, checked on a recording's D1 longitudinal level
         # (trackvib.geometry); source = the key in each section of the recording's quality
@@ -176,7 +199,9 @@ class Check:
     level: str | None
     note: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
-    assessed: bool = True  # False: no wheel covered the whole section, level is always None
+    # False: not every wheel passed the whole section. Its level is then only what was exceeded
+    # where a wheel passed (``seen_where_loaded``), never an "OK"
+    assessed: bool = True
     covered_from_m: float | None = None
     covered_to_m: float | None = None
 
@@ -243,9 +268,63 @@ def not_assessed_text(section_id: str, coverage: str) -> str:
     return f"{section_id} ({coverage})"
 
 
+PARTLY_COVERED = "partly covered: the rest was not checked"
+WHEEL_FORCE_ENVELOPE = "wheel_rail_force_max_kN"  # null at a sleeper no wheel passed over
+
+
+def loaded_sleepers(section: dict[str, Any], envelopes: dict[str, Any] | None) -> list[int]:
+    """Indices of the envelope's sleepers in ``section`` (start_m <= x < end_m, as the solver
+    bins them) that a wheel passed over during the run: those where the wheel-rail force
+    envelope (any wheel's force binned by its nearest sleeper) has a value."""
+    if not envelopes:
+        return []
+    xs, force = envelopes.get("x_m") or [], envelopes.get(WHEEL_FORCE_ENVELOPE) or []
+    a, b = _num(section.get("start_m")), _num(section.get("end_m"))
+    if a is None or b is None or len(force) != len(xs):
+        return []
+    return [i for i, x in enumerate(xs) if a <= x < b and _num(force[i]) is not None]
+
+
+def seen_where_loaded(
+    section: dict[str, Any], spec: QuantitySpec, envelopes: dict[str, Any] | None
+) -> float | None:
+    """The worst value of ``spec`` on the part of a not-assessed section that a wheel passed
+    over (None: no wheel passed over any of it, or nothing to read it from).
+
+    With the envelopes: the worst envelope value over the loaded sleepers
+    (``loaded_sleepers``), or the section's own value when its chainage (``spec.at``, e.g.
+    ``max_rail_deflection_at_m``: the true peak between sleepers) is nearest to a loaded
+    sleeper. Without them (a stored result from before): the section's value when its chainage
+    lies in the stretch every wheel passed (covered_from_m to covered_to_m)."""
+    value = _num(section.get(spec.source))
+    at = _num(section.get(spec.at)) if spec.at else None
+    pick = max if spec.direction == "above" else min
+    loaded = loaded_sleepers(section, envelopes)
+    if not loaded or envelopes is None:
+        a, b = _num(section.get("covered_from_m")), _num(section.get("covered_to_m"))
+        if value is None or at is None or a is None or b is None:
+            return None
+        return value if a - 1e-6 <= at <= b + 1e-6 else None
+    xs = envelopes["x_m"]
+    column = envelopes.get(spec.envelope or "") or []
+    seen = [v for i in loaded if i < len(column) and (v := _num(column[i])) is not None]
+    if value is not None and at is not None and xs:
+        nearest = min(range(len(xs)), key=lambda i: abs(xs[i] - at))
+        if nearest in loaded:
+            seen.append(value)
+    return pick(seen) if seen else None
+
+
 def check_section(
-    section: dict[str, Any], summary: dict[str, Any], quantity: str, rule: dict[str, Any]
+    section: dict[str, Any],
+    summary: dict[str, Any],
+    quantity: str,
+    rule: dict[str, Any],
+    envelopes: dict[str, Any] | None = None,
 ) -> Check:
+    """One check of one section. A section not assessed reaches only the levels exceeded where
+    a wheel passed over it (``seen_where_loaded``, read from ``envelopes``: the result's
+    per-sleeper envelopes), with the note ``PARTLY_COVERED``; it is never OK."""
     spec = QUANTITIES[quantity]
     sid = str(section.get("id", ""))
     raw = section.get(spec.source)
@@ -283,19 +362,22 @@ def check_section(
 
     level: str | None = None
     assessed = section_assessed(section)
+    seen = None if assessed else seen_where_loaded(section, spec, envelopes)
     if not assessed:
-        notes.insert(
-            0,
-            f"{NOT_ASSESSED_PREFIX}{coverage_text(section)}{NOT_ASSESSED_SUFFIX}; the value "
-            "is the unchecked maximum of the run",
-        )
+        head = f"{NOT_ASSESSED_PREFIX}{coverage_text(section)}{NOT_ASSESSED_SUFFIX}"
+        if seen is None:
+            notes.insert(0, f"{head}; the value is the unchecked maximum of the run")
+        else:
+            value = seen
+            notes.insert(0, f"{head}; {PARTLY_COVERED} (value: the worst where a wheel passed)")
     elif value is None:
         notes.append("no value in this section (no wheel entered it)")
-    else:
+    if value is not None and (assessed or seen is not None):
         for lv in LEVELS:
             if _reached(value, limits[lv], spec.direction):
                 level = lv
-    if assessed and spec.contact_loss and section.get("contact_loss"):
+    contact_loss = assessed or (seen is not None and seen <= 0.0)
+    if contact_loss and spec.contact_loss and section.get("contact_loss"):
         cl_level = rule.get("contact_loss_level", "immediate_action")
         if cl_level in LEVELS and (level is None or LEVELS.index(cl_level) > LEVELS.index(level)):
             level = cl_level
@@ -318,10 +400,15 @@ def check_section(
 
 
 def evaluate(
-    summary: dict[str, Any], sections: list[dict[str, Any]], quantities: dict[str, Any]
+    summary: dict[str, Any],
+    sections: list[dict[str, Any]],
+    quantities: dict[str, Any],
+    envelopes: dict[str, Any] | None = None,
 ) -> list[Check]:
     """One check per section and configured response quantity (quantities set to null are
-    skipped; geometry quantities are checked on recordings, not here)."""
+    skipped; geometry quantities are checked on recordings, not here). ``envelopes``: the
+    result's per-sleeper envelopes, from which a section not assessed is checked where a wheel
+    passed over it (see ``check_section``)."""
     out: list[Check] = []
     response = quantities_for("response")
     for section in sections:
@@ -329,7 +416,7 @@ def evaluate(
             rule = quantities.get(name)
             if rule is None or not rule.get("enabled", True):
                 continue
-            out.append(check_section(section, summary, name, rule))
+            out.append(check_section(section, summary, name, rule, envelopes))
     return out
 
 
@@ -345,4 +432,6 @@ def alert_message(check: Check) -> str:
     )
     if check.extra.get("contact_loss"):
         text += " (contact loss)"
+    if not check.assessed:
+        text += f" ({PARTLY_COVERED})"
     return text

@@ -270,7 +270,7 @@ def store_result(
     if not evaluate:
         session.flush()
         return stored
-    for chk in checks.evaluate(summary, sections, job.limits or {}):
+    for chk in checks.evaluate(summary, sections, job.limits or {}, result.get("envelopes")):
         crow = check_row(chk, job.id)
         session.add(crow)
         stored.append((crow, chk))
@@ -319,9 +319,20 @@ def latest_line_version(session: Session, line_id: str) -> LineVersionRow | None
     ).first()
 
 
+def _start_of(sections: Any, section_id: str) -> float:
+    """The start chainage of ``section_id`` in a list of section dicts (inf: not listed)."""
+    for sec in sections or []:
+        if isinstance(sec, dict) and sec.get("id") == section_id:
+            start = sec.get("start_m")
+            if isinstance(start, int | float) and not isinstance(start, bool):
+                return float(start)
+    return float("inf")
+
+
 def list_section_scopes(session: Session, section_id: str | None = None) -> list[SectionScope]:
-    """Every line section a study checked (by line, then id), then every ad-hoc job's
-    section (newest job first)."""
+    """Every line section a study checked (by line, then chainage: the section's start in the
+    line's newest version), then every ad-hoc job's section (newest job first, then the
+    section's start in the job's scenario). Ties, and sections not found, go by id."""
     lq = select(CheckRow.line_id, CheckRow.section_id).where(CheckRow.line_id.is_not(None))
     jq = (
         select(JobSectionRow.job_id, JobSectionRow.section_id)
@@ -333,6 +344,16 @@ def list_section_scopes(session: Session, section_id: str | None = None) -> list
         jq = jq.where(JobSectionRow.section_id == section_id)
     lines = session.execute(lq.distinct().order_by(CheckRow.line_id, CheckRow.section_id)).all()
     jobs = session.execute(jq.order_by(JobSectionRow.job_id.desc(), JobSectionRow.section_id)).all()
+    line_sections: dict[str, Any] = {}
+    for lid in {lid for lid, _ in lines}:
+        row = latest_line_version(session, lid)
+        line_sections[lid] = row.sections if row is not None else []
+    job_sections: dict[int, Any] = {}
+    for jid in {jid for jid, _ in jobs}:
+        job = session.get(JobRow, jid)
+        job_sections[jid] = (job.scenario.data or {}).get("sections") if job is not None else []
+    lines = sorted(lines, key=lambda r: (r[0], _start_of(line_sections[r[0]], r[1]), r[1]))
+    jobs = sorted(jobs, key=lambda r: (-r[0], _start_of(job_sections[r[0]], r[1]), r[1]))
     return [SectionScope(sid, line_id=lid) for lid, sid in lines] + [
         SectionScope(sid, job_id=jid) for jid, sid in jobs
     ]

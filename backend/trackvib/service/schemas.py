@@ -160,6 +160,11 @@ class QuantityOut(BaseModel):
         description="response: checked on a job's result sections; geometry: checked on a "
         "line's geometry recording (source is then the key in each quality section)",
     )
+    envelope: str | None = Field(
+        None,
+        description="Key of the result's per-sleeper envelope this quantity is read from "
+        "(GET /jobs/{id}/envelopes); null: none (geometry)",
+    )
 
 
 class QuantitiesOut(BaseModel):

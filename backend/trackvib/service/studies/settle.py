@@ -159,7 +159,7 @@ def _finish(session: Session, study: StudyRow, jobs: list[JobRow]) -> None:
             envelopes[f"run{r}.{name}"] = values
         for sec in sections:
             as_result = {**sec, "id": sec["section_id"]}
-            chks = checks.evaluate(summary, [as_result], study.limits or {})
+            chks = checks.evaluate(summary, [as_result], study.limits or {}, env)
             entry = {k: v for k, v in as_result.items() if k != "section_id"}
             entry |= {"run": r, "level": checks.worst_level(c.level for c in chks), "checks": []}
             for chk in chks:

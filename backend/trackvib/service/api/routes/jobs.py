@@ -269,8 +269,9 @@ def recheck_job(
                 "unknown_version",
             )
         quantities = ver.quantities or {}
-    made = checks.evaluate(row.summary or {}, row.sections or [], quantities)
-    worst = checks.worst_level(c.level for c in made if c.assessed)
+    envelopes = arrays.Unpacked(row.envelopes, row.envelopes_index).to_dict()
+    made = checks.evaluate(row.summary or {}, row.sections or [], quantities, envelopes)
+    worst = checks.worst_level(c.level for c in made)
     unassessed: list[dict[str, Any]] = []
     for c in made:
         if not c.assessed and all(e["section_id"] != c.section_id for e in unassessed):
