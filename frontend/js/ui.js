@@ -89,10 +89,11 @@ export const LEVEL_TEXT = {
   intervention: 'Intervention (IL)',
   immediate_action: 'Immediate action (IAL)',
   not_assessed: 'not assessed',
+  not_checked: 'not checked',
 };
 export const LEVEL_COLOR = {
   ok: '#2e7d4f', none: '#9aa5af', alert: '#e0a800', intervention: '#e8710a', immediate_action: '#c62828',
-  not_assessed: '#8d99a5',
+  not_assessed: '#8d99a5', not_checked: '#b5bec6',
 };
 export function levelBadge(level, { noneText } = {}) {
   if (level === undefined || (level === null && noneText)) {

@@ -43,7 +43,9 @@ test('a check not assessed is never OK, and its section is not assessed', () => 
   assert.equal(m.get('S3'), NOT_ASSESSED);
   assert.equal(worstFor(checks, (c) => c.section_id !== 'S2'), NOT_ASSESSED); // above OK
   assert.equal(worstFor(checks, () => true), 'intervention'); // below any level reached
-  assert.equal(worstOrNotAssessed([checks[1], checks[2]]), NOT_ASSESSED);
+  // a level reached counts over a section not assessed (issue 18: never hide an exceedance)
+  assert.equal(worstOrNotAssessed([checks[1], checks[2]]), 'intervention');
+  assert.equal(worstOrNotAssessed([checks[0], checks[2]]), NOT_ASSESSED);
   assert.equal(worstFor([], () => true), null);
   assert.equal(coverageText(checks[2]), 'covered 0.0 to 76.7 m');
   assert.equal(coverageText({ text: 'S9 (covered up to 76.7 m)' }), 'covered up to 76.7 m');
@@ -94,4 +96,51 @@ test('plausibility warnings sit on their fields and follow the thresholds', () =
   const w = plausibilityWarnings({ track: 't', speed_kmh: PLAUSIBLE.max_ballasted_speed_kmh + 1, defects: [{ type: 'rail_dip', depth_mm: PLAUSIBLE.max_dip_depth_mm + 1 }] }, presets);
   assert.deepEqual(w.map((x) => x.loc), [['speed_kmh'], ['defects', 0, 'depth_mm']]);
   assert.deepEqual(plausibilityWarnings({ track: 't', speed_kmh: 100, defects: [] }, presets), []);
+});
+
+// issue 18, item 2: a band label shows a level only for a checked quantity on an assessed section
+test('bandLabel: "not checked" for a quantity no limit set checks, "not assessed" where not assessed', async () => {
+  const { bandLabel, NOT_CHECKED } = await import('../js/state/checks.js');
+  const S1 = { id: 'S1', assessed: true, coverage_note: 'covered' };
+  const S3 = { id: 'S3', assessed: false, coverage_note: 'not reached' };
+  // the pad force envelope: no quantity is read from it (null), so no section reads OK
+  assert.deepEqual(bandLabel(checks, S1, null), { level: NOT_CHECKED, note: '' });
+  assert.deepEqual(bandLabel(checks, S3, null), { level: NOT_CHECKED, note: '' });
+  // a quantity with no check row (no rule in the limit set) is not checked either
+  assert.deepEqual(bandLabel(checks, S1, 'ballast_pressure_kPa'), { level: NOT_CHECKED, note: '' });
+  // checked and assessed: OK or the level
+  assert.deepEqual(bandLabel(checks, S1, 'rail_deflection_mm'), { level: 'ok', note: '' });
+  assert.deepEqual(bandLabel(checks, { id: 'S2', assessed: true }, 'rail_deflection_mm'), { level: 'intervention', note: '' });
+  // checked on a section not assessed: "not assessed" with the solver's words, never OK
+  assert.deepEqual(bandLabel(checks, S3, 'rail_deflection_mm'), { level: NOT_ASSESSED, note: 'not reached' });
+  // a level exceeded where a wheel passed on a partly covered section is shown, marked
+  const partly = [{ ...checks[2], level: 'alert' }];
+  assert.deepEqual(bandLabel(partly, { id: 'S3', assessed: false }, 'rail_deflection_mm'), { level: 'alert', note: 'partly covered' });
+});
+
+test('a level on a partly covered section counts (exceedances are never hidden), no level stays not assessed', async () => {
+  const { partlyCovered } = await import('../js/state/checks.js');
+  const partly = { ...checks[2], level: 'immediate_action' };
+  assert.equal(checkLevel(partly), 'immediate_action');
+  assert.equal(partlyCovered(partly), true);
+  assert.equal(partlyCovered(checks[2]), false);
+  assert.equal(checkLevel(checks[2]), NOT_ASSESSED);
+  const m = worstBySection([checks[2], partly]);
+  assert.equal(m.get('S3'), 'immediate_action');
+  assert.equal(worstBySection([partly, checks[2]]).get('S3'), 'immediate_action');
+  assert.equal(worstOrNotAssessed([checks[2]]), NOT_ASSESSED);
+  assert.equal(worstOrNotAssessed([checks[2], partly]), 'immediate_action');
+  assert.equal(checksCsv([partly]).split(/\r?\n/)[1].split(',').slice(-2).join(','), 'immediate_action,false');
+});
+
+test('quantityByEnvelope: the quantity read from an envelope, from the served list', async () => {
+  const { quantityByEnvelope } = await import('../js/state/quantities.js');
+  const reg = quantityMap({ items: [
+    { name: 'wheel_rail_force_kN', envelope: 'wheel_rail_force_max_kN' },
+    { name: 'rail_deflection_mm', envelope: 'rail_deflection_mm' },
+    { name: 'longitudinal_level_sd_mm', envelope: null },
+  ] });
+  assert.equal(quantityByEnvelope(reg, 'wheel_rail_force_max_kN').name, 'wheel_rail_force_kN');
+  assert.equal(quantityByEnvelope(reg, 'rail_deflection_mm').name, 'rail_deflection_mm');
+  assert.equal(quantityByEnvelope(reg, 'pad_force_kN'), null);
 });

@@ -13,6 +13,18 @@ test('bands take their level from the recording quality or the study; uncovered 
   assert.deepEqual(s.map((b) => b.level), ['alert', 'not_assessed', 'not_assessed']);
 });
 
+test('a study band shows a level only where something was checked; an exceedance on a partly covered section shows', () => {
+  const s = bandsFromStudy(SECTIONS, [
+    // the study's limit set checks nothing: its runs have no check, so never "OK"
+    { section_id: 'A', assessed: true, worst_level: null, start_m: 0, end_m: 600, runs: [{ run: 0, checks: [] }] },
+    // partly covered, and a level was exceeded where a wheel passed: the level, marked
+    { section_id: 'B', assessed: false, worst_level: 'immediate_action', start_m: 600, end_m: 1000, runs: [{ run: 0, checks: [{ quantity: 'rail_deflection_mm', level: 'immediate_action', assessed: false }] }] },
+    { section_id: 'C', assessed: true, worst_level: null, start_m: 1000, end_m: 1400, runs: [{ run: 0, checks: [{ quantity: 'rail_deflection_mm', level: null, assessed: true }] }] },
+  ]);
+  assert.deepEqual(s.map((b) => b.level), ['not_checked', 'immediate_action', 'ok']);
+  assert.deepEqual(s.map((b) => b.note), ['', 'partly covered', '']);
+});
+
 test('strips stack top-down inside [0, 1] in proportion to their heights', () => {
   const d = stripDomains([1, 2, 1], 0.05);
   assert.equal(d[0][1], 1);

@@ -36,7 +36,9 @@ def _grey(page, locator) -> None:
 
 
 def test_result_page_says_not_assessed_never_ok(page, server, repro_job, artifacts):
-    stretch = f"covered up to {_covered_to(repro_job):.1f} m"
+    # S9 (140-150 m) lies beyond the covered stretch: "not reached", not "covered up to 1xx m"
+    assert _covered_to(repro_job) < 140
+    stretch = "not reached"
     page.goto(server.url + f"/#/jobs/{repro_job['id']}")
     badge = page.locator("[data-testid=section-level-NA-S9] .badge")
     badge.wait_for()
@@ -80,7 +82,7 @@ def test_result_page_says_not_assessed_never_ok(page, server, repro_job, artifac
 
 
 def test_section_page_and_alerts_review_say_not_assessed(page, server, repro_job, artifacts):
-    stretch = f"covered up to {_covered_to(repro_job):.1f} m"
+    stretch = "not reached"
     page.goto(server.url + "/#/sections/NA-S9")
     head = page.locator("[data-testid=section-not-assessed]")
     head.wait_for()
@@ -103,3 +105,54 @@ def test_section_page_and_alerts_review_say_not_assessed(page, server, repro_job
     _grey(page, cell.locator(".badge"))
     cell.scroll_into_view_if_needed()
     page.screenshot(path=str(artifacts / "coverage-alerts.png"))
+
+
+def _band_labels(page) -> dict[str, str]:
+    """The envelope plot's drawn section labels, by section id (HTML tags dropped)."""
+    texts = page.evaluate(
+        "document.getElementById('envelope-plot').layout.annotations.map(a => a.text)"
+    )
+    out = {}
+    for t in texts:
+        head, _, rest = t.partition("<br>")
+        out[head.replace("<b>", "").replace("</b>", "").split(" ")[0]] = rest
+    return out
+
+
+def test_envelope_bands_say_not_checked_and_not_assessed(page, server, repro_job, artifacts):
+    """Issue 18, item 2: the pad-force envelope (no limit set checks pad force) read "OK" on
+    every section, even S9 that no wheel reached."""
+    served = server.api.get("/quantities").json()["items"]
+    # no quantity is read from the pad-force envelope (the served list says so)
+    assert "pad_force_kN" not in [q.get("envelope") for q in served]
+    rail = next(q for q in served if q["name"] == "rail_deflection_mm")
+    sections = {s["id"]: s for s in repro_job["result"]["sections"]}
+
+    page.goto(server.url + f"/#/jobs/{repro_job['id']}")
+    page.wait_for_function(
+        "(() => { const d = document.getElementById('envelope-plot');"
+        " return d && d.data && d.data.length > 0; })()"
+    )
+    page.select_option("#envelope-quantity", "pad_force_kN")
+    page.wait_for_function(
+        "document.getElementById('envelope-plot').data[0].name.startsWith('Rail pad force')"
+    )
+    labels = _band_labels(page)
+    assert set(labels) == set(sections)
+    assert all(v == "not checked" for v in labels.values()), labels
+    page.locator("#envelope-plot").scroll_into_view_if_needed()
+    page.screenshot(path=str(artifacts / "coverage-envelope-pad-force.png"))
+
+    # a checked quantity (rail deflection) on a section not reached: "not assessed (not reached)"
+    assert sections["NA-S9"]["assessed"] is False
+    assert sections["NA-S9"]["coverage_note"] == "not reached"
+    page.select_option("#envelope-quantity", rail["envelope"])
+    page.wait_for_function(
+        "document.getElementById('envelope-plot').data[0].name.startsWith('Rail deflection')"
+    )
+    labels = _band_labels(page)
+    assert labels["NA-S9"] == "not assessed (not reached)"
+    for sid in sections:  # none of them was assessed: none reads OK
+        assert labels[sid].startswith("not assessed") or "partly covered" in labels[sid]
+        assert "OK" not in labels[sid]
+    page.screenshot(path=str(artifacts / "coverage-envelope-rail.png"))

@@ -522,7 +522,9 @@ def test_exports_envelopes_and_checks_csv(page, server, tmp_path):
         assert float(r["value"]) == pytest.approx(c["value"])
         # `assessed` comes from the service's check rows (issue 8 section 1)
         assert r["assessed"] == str(c["assessed"]).lower(), (r, c)
-        assert r["level"] == ("not assessed" if c["assessed"] is False else (c["level"] or "ok"))
+        # a level exceeded where a wheel passed a partly covered section is that level
+        unassessed = c["assessed"] is False and not c["level"]
+        assert r["level"] == ("not assessed" if unassessed else (c["level"] or "ok"))
     assert any(
         re.fullmatch(r"alert|intervention|immediate_action", r["level"])
         for r in rows

@@ -118,7 +118,8 @@ def test_study_form_estimate_submit_progress_and_line_view(page, server, artifac
     sections = {s["section_id"]: s for s in items}
     for sec_id in ("A", "B"):
         sec = sections[sec_id]
-        want = (sec["worst_level"] or "ok") if sec["assessed"] else "not_assessed"
+        # a level reached shows (on a partly covered section too); else OK only if assessed
+        want = sec["worst_level"] or ("ok" if sec["assessed"] else "not_assessed")
         assert page.get_attribute(f"[data-testid=band-{sec_id}]", "data-level") == want
     names = page.evaluate("() => document.getElementById('strip-chart').data.map(t => t.name)")
     assert names.count("run 1: manchester-coach 100 km/h") == 2, names  # force, deflection

@@ -1,6 +1,6 @@
 // Level badges of checks and sections, grey when not assessed.
 import { el, levelBadge } from '../ui.js';
-import { NOT_ASSESSED, checkLevel, coverageText } from '../state/checks.js';
+import { NOT_ASSESSED, checkLevel, coverageText, partlyCovered } from '../state/checks.js';
 
 /** Grey badge: "not assessed (covered up to 76.7 m)". */
 export function notAssessedBadge(coverage, attrs = {}) {
@@ -8,8 +8,13 @@ export function notAssessedBadge(coverage, attrs = {}) {
     coverage ? `not assessed (${coverage})` : 'not assessed');
 }
 
-/** The level badge of a check, or the not-assessed badge with its covered stretch. */
+/** The level badge of a check, or the not-assessed badge with its covered stretch; a level
+ * exceeded on a partly covered section is its level, marked "partly covered". */
 export function checkBadge(c) {
+  if (partlyCovered(c)) {
+    return el('span.partly-covered', { 'data-partly-covered': 'true', title: 'partly covered: the rest was not checked' },
+      levelBadge(checkLevel(c)), ' ', el('span.hint', 'partly covered'));
+  }
   return c && c.assessed === false ? notAssessedBadge(coverageText(c)) : levelBadge(checkLevel(c));
 }
 

@@ -61,7 +61,10 @@ export function sectionBands(sections, levelOf, { showText = true } = {}) {
   const shapes = [];
   const annotations = [];
   sections.forEach((s, i) => {
-    const lvl = normLevel(levelOf(s));
+    // levelOf: a level name, or {level, note} (state/checks.js bandLabel) whose note is shown
+    const got = levelOf(s);
+    const lvl = normLevel(got && typeof got === 'object' ? got.level : got);
+    const note = got && typeof got === 'object' ? got.note : (lvl === 'not_assessed' ? s.coverage_note : '');
     const color = lvl === 'ok' ? (i % 2 ? '#eef3f6' : '#f7f9fa') : LEVEL_COLOR[lvl];
     shapes.push({
       type: 'rect', xref: 'x', yref: 'paper', x0: s.start_m, x1: s.end_m, y0: 0, y1: 1,
@@ -71,7 +74,7 @@ export function sectionBands(sections, levelOf, { showText = true } = {}) {
     if (showText && (lvl !== 'ok' || sections.length <= 12)) {
       annotations.push({
         xref: 'x', yref: 'paper', x: (s.start_m + s.end_m) / 2, y: 1, yanchor: 'top', showarrow: false,
-        text: `<b>${escapeHtml(s.id)}</b>${s.label ? ` ${escapeHtml(s.label)}` : ''}<br>${LEVEL_TEXT[lvl] || lvl}${lvl === 'not_assessed' && s.coverage_note ? ` (${escapeHtml(s.coverage_note)})` : ''}`,
+        text: `<b>${escapeHtml(s.id)}</b>${s.label ? ` ${escapeHtml(s.label)}` : ''}<br>${LEVEL_TEXT[lvl] || lvl}${note ? ` (${escapeHtml(note)})` : ''}`,
         font: { size: 10.5, color: lvl === 'ok' ? '#4a5866' : '#1d2630' },
         bgcolor: 'rgba(255,255,255,0.75)', borderpad: 2,
       });

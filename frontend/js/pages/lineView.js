@@ -134,7 +134,7 @@ export async function render(main, params) {
   // the band list as text too (not colour alone), each opening its section
   main.insertBefore(el('div.panel.band-list', { 'data-testid': 'band-list' }, el('h2', 'Sections'),
     el('div.row', { style: { flexWrap: 'wrap', gap: '6px' } }, bands.map((b) => el('button.small', { type: 'button', 'data-testid': `band-${b.id}`, 'data-level': b.level, onclick: () => openSection(b.id) },
-      `${b.id} ${formatRange(b.start_m, b.end_m)} `, levelBadge(b.level))))), sectionBox);
+      `${b.id} ${formatRange(b.start_m, b.end_m)} `, levelBadge(b.level), b.note ? el('span.hint', ` ${b.note}`) : null)))), sectionBox);
   if (params.section) openSection(params.section);
   return stop;
 }

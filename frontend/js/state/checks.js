@@ -5,11 +5,19 @@
 import { normLevel, levelRank, levels } from './levels.js';
 
 export const NOT_ASSESSED = 'not_assessed';
+/** A quantity no limit set checked (no check row of it): never drawn as OK. */
+export const NOT_CHECKED = 'not_checked';
 
-/** 'ok', a level, or NOT_ASSESSED (the run did not load the whole section). */
+/** 'ok', a level, or NOT_ASSESSED (the run did not load the whole section and no level was
+ * exceeded where a wheel passed). A level exceeded on a partly covered section is a level. */
 export function checkLevel(c) {
-  if (c.assessed === false) return NOT_ASSESSED;
+  if (c.assessed === false) return c.level ? normLevel(c.level) : NOT_ASSESSED;
   return normLevel(c.level);
+}
+
+/** True for a check that reached a level on a section not assessed (partly covered). */
+export function partlyCovered(c) {
+  return !!c && c.assessed === false && !!c.level;
 }
 
 /** A check's limit per level, numbers only: {alert: 1.5, intervention: 2} (unset levels left out). */
@@ -35,20 +43,20 @@ export function coverageText(x) {
   return 'not covered by every wheel';
 }
 
-/** Worst level per section; a section with a check not assessed is NOT_ASSESSED, never 'ok'. */
+/** Rank where "not assessed" is above OK (never reads as a pass) and below any level reached. */
+function coverageRank(l) { return l === NOT_ASSESSED ? 0.5 : levelRank(l); }
+
+/** Worst level per section: a level reached (also where a partly covered section was loaded),
+ * else NOT_ASSESSED when a check of it was not assessed, never 'ok' then. */
 export function worstBySection(checks) {
   const m = new Map();
   for (const c of checks || []) {
     const cur = m.get(c.section_id);
     const l = checkLevel(c);
-    if (cur === NOT_ASSESSED) continue;
-    if (l === NOT_ASSESSED || !cur || levelRank(l) > levelRank(cur)) m.set(c.section_id, l);
+    if (cur === undefined || coverageRank(l) > coverageRank(cur)) m.set(c.section_id, l);
   }
   return m;
 }
-
-/** Rank where "not assessed" is above OK (never reads as a pass) and below any level reached. */
-function coverageRank(l) { return l === NOT_ASSESSED ? 0.5 : levelRank(l); }
 
 /** Worst level over the checks that pass `predicate` (null when none does). */
 export function worstFor(checks, predicate) {
@@ -61,10 +69,27 @@ export function worstFor(checks, predicate) {
   return best;
 }
 
-/** Worst level over some checks: NOT_ASSESSED if any of them was not assessed. */
+/** Worst level over some checks: a level reached if any; else NOT_ASSESSED if any of them was
+ * not assessed; else 'ok' (null for no checks). */
 export function worstOrNotAssessed(list) {
-  if ((list || []).some((c) => c.assessed === false)) return NOT_ASSESSED;
   return worstFor(list, () => true);
+}
+
+/** What a section's band on the envelope plot of `quantity` says: {level, note}.
+ * level: NOT_CHECKED when `quantity` is null (the envelope is no checked quantity) or no check of
+ * it exists for this section (no limit set rule); else the worst level reached (note
+ * 'partly covered' when the section was not assessed); else NOT_ASSESSED (note: the coverage
+ * words, e.g. "not reached") when the section or a check was not assessed; else 'ok'. Only an
+ * assessed section whose quantity was checked can read 'ok'.
+ * checks: the job's check rows; section: a result section ({id, assessed, coverage_note}). */
+export function bandLabel(checks, section, quantity) {
+  const mine = quantity ? (checks || []).filter((c) => c.quantity === quantity && c.section_id === section.id) : [];
+  if (!mine.length) return { level: NOT_CHECKED, note: '' };
+  const worst = worstFor(mine, () => true);
+  const notAssessed = section.assessed === false || mine.some((c) => c.assessed === false);
+  if (worst !== NOT_ASSESSED && worst !== 'ok') return { level: worst, note: notAssessed ? 'partly covered' : '' };
+  if (notAssessed) return { level: NOT_ASSESSED, note: coverageText(section.coverage_note ? section : mine.find((c) => c.assessed === false)) };
+  return { level: 'ok', note: '' };
 }
 
 /** The limits of one quantity across a job's checks: the strictest over the sections (lowest for

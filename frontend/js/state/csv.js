@@ -1,6 +1,6 @@
 // CSV exports (pure) built in the browser from the API's JSON: the envelopes along the track and the
 // threshold checks per section (the time histories come from the service's /export.csv).
-import { limitsOf, checkLevel } from './checks.js';
+import { limitsOf, checkLevel, NOT_ASSESSED } from './checks.js';
 
 /** One CSV field: quoted when it holds a comma, quote or line break; null/undefined -> empty. */
 export function csvField(v) {
@@ -31,6 +31,6 @@ export function checksCsv(checks) {
     const lim = limitsOf(c);
     const assessed = typeof c.assessed === 'boolean' ? String(c.assessed) : '';
     return [c.section_id, c.quantity, c.unit, c.value, lim.alert, lim.intervention, lim.immediate_action,
-      c.assessed === false ? 'not assessed' : checkLevel(c), assessed];
+      checkLevel(c) === NOT_ASSESSED ? 'not assessed' : checkLevel(c), assessed];
   }));
 }

@@ -9,6 +9,14 @@ export function quantityMap(answer) {
   return m;
 }
 
+/** The quantity read from the result's per-sleeper envelope `key` (GET /quantities "envelope",
+ * e.g. "wheel_rail_force_max_kN" -> wheel_rail_force_kN), or null (e.g. "pad_force_kN": no
+ * quantity is checked on it). */
+export function quantityByEnvelope(quantities, key) {
+  for (const q of quantities.values()) if (q.envelope && q.envelope === key) return q;
+  return null;
+}
+
 /** The quantity whose value is the result's `key` (summary or section field), or null. */
 export function quantityBySource(quantities, key) {
   for (const q of quantities.values()) if (q.source === key) return q;

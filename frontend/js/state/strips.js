@@ -1,7 +1,7 @@
 // The line view's strip chart (pure: no DOM, no Plotly): which level each section band has, the
 // vertical place of each strip, and the Plotly layout that links the strips' x axes (zoom one,
 // all follow) with km+m ticks. components/lines/stripChart.js draws it.
-import { NOT_ASSESSED } from './checks.js';
+import { NOT_ASSESSED, NOT_CHECKED } from './checks.js';
 import { normLevel } from './levels.js';
 import { chainageTicks } from './chainage.js';
 
@@ -16,14 +16,22 @@ export function bandsFromQuality(sections, quality) {
   });
 }
 
-/** Bands from a study's GET /studies/{id}/sections items: not assessed grey, else worst_level;
- * line sections the study did not reach are NOT_ASSESSED too. */
+/** Bands from a study's GET /studies/{id}/sections items: a level reached (also on a section
+ * not assessed: note 'partly covered', exceedances are never hidden); else NOT_CHECKED when its
+ * runs hold no check at all (the limit set checks nothing here); else NOT_ASSESSED when not
+ * assessed; else 'ok'. Line sections the study did not reach are NOT_ASSESSED too. */
 export function bandsFromStudy(sections, studyItems) {
   const by = new Map((studyItems || []).map((q) => [q.section_id, q]));
   return (sections || []).map((s) => {
     const q = by.get(s.id);
-    const level = !q || q.assessed === false ? NOT_ASSESSED : normLevel(q.worst_level);
-    return { id: s.id, label: (q && q.label) || s.label || '', start_m: q ? q.start_m : s.start_m, end_m: q ? q.end_m : s.end_m, level };
+    const reached = q ? normLevel(q.worst_level) : 'ok';
+    const runs = q && Array.isArray(q.runs) && q.runs.length ? q.runs : null;
+    const unchecked = !!runs && runs.every((r) => Array.isArray(r.checks) && !r.checks.length);
+    let level; let note = '';
+    if (q && reached !== 'ok') { level = reached; note = q.assessed === false ? 'partly covered' : ''; }
+    else if (unchecked) level = NOT_CHECKED;
+    else level = !q || q.assessed === false ? NOT_ASSESSED : 'ok';
+    return { id: s.id, label: (q && q.label) || s.label || '', start_m: q ? q.start_m : s.start_m, end_m: q ? q.end_m : s.end_m, level, note };
   });
 }
 

@@ -34,6 +34,13 @@ function emptyNote(ax, text) {
   return { xref: `${ax.x} domain`, yref: `${ax.y} domain`, x: 0.5, y: 0.5, showarrow: false, text: escapeHtml(text), font: { size: 12, color: '#6b7885' } };
 }
 
+/** What a band says: its level in words ("not checked", "not assessed", "Alert (AL)"), with its
+ * note ("partly covered") from state/strips.js. */
+function bandText(b) {
+  const t = LEVEL_TEXT[normLevel(b.level)] || b.level;
+  return b.note ? `${t} (${b.note})` : t;
+}
+
 /** Chainage hover text of x values (km+m, one decimal). */
 const kmText = (xs) => xs.map((x) => formatChainage(x, 1));
 
@@ -62,7 +69,7 @@ export function stripChart(div, data) {
     xaxis: ax[0].x, yaxis: ax[0].y, customdata: bands.map((b) => b.id), meta: 'bands', showlegend: false, width: 0.9,
     marker: { color: bands.map((b) => LEVEL_COLOR[normLevel(b.level)] || LEVEL_COLOR.ok), line: { color: '#ffffff', width: 1.5 } },
     text: bands.map((b) => `${escapeHtml(b.id)}`), textposition: 'inside', insidetextanchor: 'middle', textfont: { color: '#ffffff', size: 11 },
-    hovertext: bands.map((b) => `section ${escapeHtml(b.id)}${b.label ? ` ${escapeHtml(b.label)}` : ''}<br>${formatRange(b.start_m, b.end_m)}<br>${LEVEL_TEXT[normLevel(b.level)] || b.level}`),
+    hovertext: bands.map((b) => `section ${escapeHtml(b.id)}${b.label ? ` ${escapeHtml(b.label)}` : ''}<br>${formatRange(b.start_m, b.end_m)}<br>${escapeHtml(bandText(b))}`),
     hoverinfo: 'text',
   });
   const shapes = bands.filter((b) => normLevel(b.level) !== 'ok').map((b) => ({

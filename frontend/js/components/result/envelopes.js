@@ -3,12 +3,13 @@
 import { api } from '../../api.js';
 import { el, clear, errorBox, prettyQuantity, levels, LEVEL_COLOR } from '../../ui.js';
 import { newPlot, plotMessage, baseLayout, axis, sectionBands, PALETTE, LIMIT_SHORT, LIMIT_DASH } from '../plots.js';
-import { limitsOf, worstOrNotAssessed } from '../../state/checks.js';
+import { limitsOf, bandLabel } from '../../state/checks.js';
+import { quantityByEnvelope } from '../../state/quantities.js';
 
-/** Name and unit of an envelope: the checked quantity's (GET /quantities) when the envelope is
- * one, else the name's own words. */
+/** Name and unit of an envelope: the checked quantity's (GET /quantities, read from that
+ * envelope) when there is one, else the name's own words. */
 function envelopeName(quantities, q) {
-  const reg = quantities.get(q);
+  const reg = quantityByEnvelope(quantities, q);
   if (reg) return { name: reg.label.charAt(0).toUpperCase() + reg.label.slice(1), unit: reg.unit };
   return prettyQuantity(q);
 }
@@ -32,12 +33,10 @@ export async function loadEnvelopes({ id, envDiv, envSel, checks, secList, quant
     const q = envSel.value;
     if (!q || !x.length) { plotMessage(envDiv, el('div.empty', 'No envelope data in this result.')); return; }
     const p = envelopeName(quantities, q);
-    // an envelope is named as the quantity checked on it (rail_deflection_mm, ...)
-    const qChecks = checks.filter((c) => c.quantity === q);
-    const levelOf = (s) => {
-      const mine = qChecks.filter((c) => c.section_id === s.id);
-      return mine.length ? worstOrNotAssessed(mine) : 'ok';
-    };
+    // the quantity checked on this envelope (GET /quantities "envelope"); none: "not checked"
+    const reg = quantityByEnvelope(quantities, q);
+    const qChecks = reg ? checks.filter((c) => c.quantity === reg.name) : [];
+    const levelOf = (s) => bandLabel(checks, s, reg && reg.name);
     const traces = [{ type: 'scatter', mode: 'lines+markers', name: `${p.name} (max over run)`, x, y: env[q], line: { color: PALETTE[0], width: 1.6 }, marker: { size: 3 } }];
     const minKey = q.replace(/_(mm|kN|kPa)$/, '_min_$1');
     if (env[minKey]) traces.push({ type: 'scatter', mode: 'lines', name: `${p.name} (min over run)`, x, y: env[minKey], line: { color: '#7b8fa1', width: 1, dash: 'dot' } });
