@@ -15,6 +15,7 @@ from trackvib.geometry import (
     parse_csv,
     profile_from_arrays,
     sd_per_window,
+    window_grid,
 )
 
 DX = 0.25  # m, a recording car's usual sampling
@@ -161,3 +162,45 @@ def test_bad_recordings_name_the_column():
     assert err.column == "level_mm"
     err = _error(parse_csv, "chainage_m,longitudinal_level_mm\n0,1\n0.25,abc\n")
     assert (err.column, err.row) == ("longitudinal_level_mm", 1)
+
+
+def test_window_grid_is_fixed_by_the_stretch_not_by_the_data():
+    """Windows of a section start at the section's start, every 200 m; a remainder shorter
+    than half a window joins the window before it. Outside the sections the grid is the
+    multiples of 200 m from chainage 0, cut at the sections' ends."""
+    assert window_grid([(12000.0, 12530.0)]) == [
+        (12000.0, 12200.0),
+        (12200.0, 12400.0),
+        (12400.0, 12530.0),
+    ]
+    assert window_grid([(150.0, 600.0)]) == [(150.0, 350.0), (350.0, 600.0)]
+    # a recording from 37.5 to 1100 m over a line of one section 100..980 m
+    got = window_grid([(100.0, 980.0)], data_from_m=37.5, data_to_m=1100.0)
+    assert got == [
+        (0.0, 100.0),  # before the section: the 200 m grid from 0, cut at the section
+        (100.0, 300.0),
+        (300.0, 500.0),
+        (500.0, 700.0),
+        (700.0, 980.0),  # 80 m left over: joins the window before
+        (980.0, 1200.0),  # 980..1000 is too short: joins 1000..1200
+    ]
+
+
+def test_sd_on_a_fixed_grid_does_not_depend_on_the_first_sample():
+    rng = np.random.default_rng(7)
+    lam = rng.uniform(4.0, 20.0, 12)
+    amp = rng.uniform(0.5e-3, 2e-3, 12)
+    ph = rng.uniform(0, 2 * np.pi, 12)
+
+    def level(x):
+        env = 1.0 + 0.8 * np.sin(2 * np.pi * x / 700.0)  # the SD varies along the line
+        return env * sum(a * np.sin(2 * np.pi * x / w + p) for a, w, p in zip(amp, lam, ph))
+
+    windows = window_grid([(0.0, 600.0), (600.0, 1000.0)])
+    sd = {}
+    for first in (0.0, 37.5):
+        x = X[X >= first]
+        got = sd_per_window(x, d1_filter(x, level(x)), windows=windows)
+        sd[first] = {(w.from_m, w.to_m): w.sd_m for w in got}
+    for key in [(200.0, 400.0), (400.0, 600.0), (600.0, 800.0), (800.0, 1000.0)]:
+        assert sd[37.5][key] == pytest.approx(sd[0.0][key], rel=1e-4), key

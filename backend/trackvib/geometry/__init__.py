@@ -11,6 +11,7 @@ from trackvib.geometry.en13848 import (
     d1_response,
     isolated_defects,
     sd_per_window,
+    window_grid,
 )
 from trackvib.geometry.recording import Profile, RecordingError, parse_csv, profile_from_arrays
 
@@ -27,4 +28,5 @@ __all__ = [
     "parse_csv",
     "profile_from_arrays",
     "sd_per_window",
+    "window_grid",
 ]

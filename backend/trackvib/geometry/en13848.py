@@ -18,6 +18,7 @@ even grid at its median interval and the filtered level is read back at the give
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,27 +87,84 @@ class WindowSD:
     samples: int
 
 
-def sd_per_window(
-    chainage_m: np.ndarray, d1_m: np.ndarray, window_m: float = 200.0
-) -> list[WindowSD]:
-    """Population standard deviation (ddof 0) of ``d1_m`` over consecutive windows of
-    ``window_m`` metres from the first chainage (EN 13848-6 uses fixed lengths; 200 m by the
-    contract). A last, shorter window is kept when it is at least half a window long
-    (assumed); a shorter remainder joins the window before it."""
-    x = np.asarray(chainage_m, dtype=float)
-    y = np.asarray(d1_m, dtype=float)
+HALF = 0.5  # a remainder shorter than half a window joins its neighbour (assumed)
+MIN_COVER = 0.5  # a window is reported when the data cover at least half of it (assumed)
+
+
+def _cut(a: float, b: float, origin_m: float, window_m: float) -> list[tuple[float, float]]:
+    """``a``..``b`` cut at the multiples of ``window_m`` from ``origin_m``; a first or last
+    piece shorter than half a window joins its neighbour."""
+    tol = 1e-9 * window_m
+    k = math.ceil((a - origin_m) / window_m - 1e-9)
+    edges = [a]
+    while (e := origin_m + k * window_m) < b - tol:
+        if e > a + tol:
+            edges.append(e)
+        k += 1
+    edges.append(b)
+    if len(edges) > 2 and edges[1] - edges[0] < HALF * window_m - tol:
+        edges.pop(1)
+    if len(edges) > 2 and edges[-1] - edges[-2] < HALF * window_m - tol:
+        edges.pop(-2)
+    return list(itertools.pairwise(edges))
+
+
+def window_grid(
+    stretches: list[tuple[float, float]],
+    window_m: float = 200.0,
+    data_from_m: float | None = None,
+    data_to_m: float | None = None,
+    origin_m: float = 0.0,
+) -> list[tuple[float, float]]:
+    """The fixed SD windows (m) of a line, the same for every recording of it.
+
+    Each stretch (a line section, ``start``..``end``, not overlapping) is cut every
+    ``window_m`` from its own start, so a window never spans two sections; a remainder
+    shorter than half a window joins the window before it (assumed). Where
+    ``data_from_m``..``data_to_m`` (a recording) reaches outside the stretches, the grid
+    there is the multiples of ``window_m`` from ``origin_m`` (the line's chainage 0), cut
+    at the stretches' ends."""
     if window_m <= 0:
         raise ValueError("window_m must be positive")
-    start, end = float(x[0]), float(x[-1])
-    edges = list(np.arange(start, end, window_m))
-    if len(edges) > 1 and end - edges[-1] < 0.5 * window_m:
-        edges.pop()
-    edges.append(end)
+    spans = sorted((float(a), float(b)) for a, b in stretches if b > a)
+    gaps: list[tuple[float, float]] = []
+    if data_from_m is not None and data_to_m is not None:
+        lo = origin_m + math.floor((data_from_m - origin_m) / window_m + 1e-9) * window_m
+        hi = origin_m + math.ceil((data_to_m - origin_m) / window_m - 1e-9) * window_m
+        ends = [lo, *[e for ab in spans for e in ab], hi]
+        for a, b in zip(ends[::2], ends[1::2], strict=True):
+            a, b = max(a, lo), min(b, hi)
+            if b > a and b > data_from_m and a < data_to_m:
+                gaps.append((a, b))
+    out = [w for a, b in spans for w in _cut(a, b, a, window_m)]
+    out += [w for a, b in gaps for w in _cut(a, b, origin_m, window_m)]
+    return sorted(out)
+
+
+def sd_per_window(
+    chainage_m: np.ndarray,
+    d1_m: np.ndarray,
+    window_m: float = 200.0,
+    windows: list[tuple[float, float]] | None = None,
+) -> list[WindowSD]:
+    """Population standard deviation (ddof 0) of ``d1_m`` over each window (EN 13848-6 uses
+    fixed lengths; 200 m by the contract). ``windows``: the fixed grid of the line
+    (:func:`window_grid`); without it, windows of ``window_m`` from the first chainage. A
+    window holds its samples from its start up to (not including) the next window's start;
+    it is reported when its samples cover at least half of it (assumed)."""
+    x = np.asarray(chainage_m, dtype=float)
+    y = np.asarray(d1_m, dtype=float)
+    if windows is None:
+        windows = window_grid([(float(x[0]), float(x[-1]))], window_m)
+    dx = _median_step(x) if x.size > 1 else 0.0
     out: list[WindowSD] = []
-    for i, (a, b) in enumerate(itertools.pairwise(edges)):
-        last = i == len(edges) - 2
-        mask = (x >= a) & ((x <= b) if last else (x < b))
+    for i, (a, b) in enumerate(windows):
+        closed = i == len(windows) - 1 or windows[i + 1][0] != b
+        mask = (x >= a) & ((x <= b) if closed else (x < b))
         if not mask.any():
+            continue
+        xs = x[mask]
+        if xs[-1] - xs[0] + dx < MIN_COVER * (b - a) - 1e-9:
             continue
         out.append(WindowSD(float(a), float(b), float(np.std(y[mask])), int(mask.sum())))
     return out

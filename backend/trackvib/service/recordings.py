@@ -10,7 +10,13 @@ import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from trackvib.geometry import Profile, d1_filter, isolated_defects, sd_per_window
+from trackvib.geometry import (
+    Profile,
+    d1_filter,
+    isolated_defects,
+    sd_per_window,
+    window_grid,
+)
 from trackvib.geometry.recording import LEVEL, LEVEL_RIGHT
 from trackvib.service.checks import LEVELS, QUANTITIES, level_of, quantities_for, worst_level
 from trackvib.service.limit_defaults import load_default_limit_set
@@ -52,10 +58,19 @@ def quality(
     limit_set_version: int | None,
     window_m: float = WINDOW_M,
 ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The recording's quality block and its D1 arrays (mm, per level column)."""
+    """The recording's quality block and its D1 arrays (mm, per level column). The SD
+    windows are the line's fixed grid (``window_grid``: every ``window_m`` from each
+    section's start; outside the sections, multiples of ``window_m`` from chainage 0), the
+    same for every recording of the line."""
     rules, origin = geometry_rules(quantities)
     direction = {n: QUANTITIES[n].direction for n in (ISOLATED, SD)}
     x = profile.chainage_m
+    grid = window_grid(
+        [(float(s["start_m"]), float(s["end_m"])) for s in sections],
+        window_m,
+        data_from_m=float(x[0]),
+        data_to_m=float(x[-1]),
+    )
     threshold = _threshold_mm(rules[ISOLATED])
     sd_items: list[dict[str, Any]] = []
     defects: list[dict[str, Any]] = []
@@ -63,7 +78,7 @@ def quality(
     for col in profile.columns[1:]:
         y_m = d1_filter(x, getattr(profile, col) / 1000.0)  # m, as trackvib.geometry works
         d1[col] = y_m * 1000.0
-        for w in sd_per_window(x, y_m, window_m):
+        for w in sd_per_window(x, y_m, windows=grid):
             sd_mm = w.sd_m * 1000.0
             sd_items.append(
                 {
@@ -126,6 +141,9 @@ def quality(
         )
     block = {
         "window_m": window_m,
+        "window_grid": "every window_m from each section's start (a remainder shorter than "
+        "half a window joins the window before); outside the sections, multiples of window_m "
+        "from chainage 0",
         "limit_set": limit_set,
         "limit_set_version": limit_set_version,
         "worst_level": worst_level([i["level"] for i in sd_items + defects]),
