@@ -90,3 +90,21 @@ def test_bad_trend_inputs():
     with pytest.raises(ForecastError) as e:
         fit_trend([1.0, 2.0], [0.0, 2.0], "exponential")
     assert e.value.errors[0]["loc"] == ["sd_mm"]
+
+
+def test_a_trend_through_fewer_than_three_points_carries_a_warning():
+    fit = fit_trend([0.0, 10.0], [1.0, 1.2])
+    (w,) = fit.warnings(0.0, 20.0)
+    assert "2 points" in w and "fewer than 3" in w
+    assert fit_trend([0.0, 5.0, 10.0], [1.0, 1.1, 1.2]).warnings(0.0, 20.0) == []
+
+
+def test_a_trend_extrapolated_more_than_three_spans_carries_a_warning():
+    fit = fit_trend([0.0, 5.0, 10.0], [1.0, 1.1, 1.2])  # span 10 MGT
+    assert fit.warnings(10.0, 40.0) == []  # 30 MGT beyond: exactly 3 spans
+    (w,) = fit.warnings(10.0, 40.5)
+    assert "3.05 times" in w and "10 MGT" in w
+    years = np.linspace(0.0, 10.0, 11)
+    c = compare("A", fit, years, 1.2 + 0.1 * years, LIMITS, x_now=10.0, x_per_year=4.0)
+    assert c.to_dict()["warnings"] == fit.warnings(10.0, 50.0)
+    assert len(c.to_dict()["warnings"]) == 1  # 40 MGT beyond a 10 MGT span

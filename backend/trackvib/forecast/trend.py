@@ -10,6 +10,11 @@ the two common forms of track-geometry degradation against tonnage (the choice o
 forms is assumed, no single source; both are returned and the engineer picks per section, the
 ``rms_residual_mm`` helps). ``compare`` puts the measured and the
 modelled forecast side by side on one time axis with the difference.
+
+A trend is a weak claim when it rests on few points or is read far beyond them:
+``TrendFit.warnings`` names a fit through fewer than ``MIN_POINTS`` distinct ``x`` and a
+read more than ``MAX_EXTRAPOLATION`` times the span of its data beyond that span (both
+thresholds assumed, trackvib's choice).
 """
 
 from __future__ import annotations
@@ -24,6 +29,8 @@ from trackvib.forecast.crossing import level_fields, years_to_levels
 from trackvib.forecast.errors import ForecastError
 
 KINDS = ("linear", "exponential")
+MIN_POINTS = 3  # a trend through fewer distinct x carries a warning (assumed)
+MAX_EXTRAPOLATION = 3.0  # read beyond its data by more than this x its span: warning (assumed)
 
 
 @dataclass(frozen=True)
@@ -57,6 +64,28 @@ class TrendFit:
         if self.rate <= 0:
             return None if self.sd0_mm < limit else -math.inf
         return math.log(limit / self.sd0_mm) / self.rate
+
+    def warnings(self, x_from: float, x_to: float) -> list[str]:
+        """What makes the fit weak when read over ``x_from``..``x_to`` (its x unit): fewer
+        than ``MIN_POINTS`` distinct points, or a read more than ``MAX_EXTRAPOLATION`` times
+        the data's span beyond it."""
+        out = []
+        n = len(set(self.x))
+        if n < MIN_POINTS:
+            out.append(
+                f"the measured trend is fitted through {n} points (fewer than {MIN_POINTS}): "
+                "it is a line through them, not a measured rate"
+            )
+        lo, hi = min(self.x), max(self.x)
+        span = hi - lo
+        beyond = max(0.0, x_to - hi, lo - x_from)
+        if span > 0 and beyond > MAX_EXTRAPOLATION * span * (1 + 1e-12):
+            out.append(
+                f"the measured trend is extrapolated {beyond / span:.3g} times the span of "
+                f"its data ({span:.3g} {self.x_unit}) beyond it (more than "
+                f"{MAX_EXTRAPOLATION:g}): the far years are a guess"
+            )
+        return out
 
     def to_dict(self) -> dict:
         return {
@@ -142,6 +171,7 @@ class Comparison:
     modelled_sd_mm: np.ndarray
     measured_years_to: Mapping[str, float | None]
     modelled_years_to: Mapping[str, float | None]
+    warnings: tuple[str, ...] = ()
 
     @property
     def difference_mm(self) -> np.ndarray:
@@ -167,6 +197,7 @@ class Comparison:
             "measured": level_fields(self.measured_years_to),
             "modelled": level_fields(self.modelled_years_to),
             "difference_years": {f"years_to_{lv}": v for lv, v in diff.items()},
+            "warnings": list(self.warnings),
         }
 
 
@@ -194,7 +225,8 @@ def compare(
         raise ForecastError(
             [{"loc": ["modelled_sd_mm"], "msg": "one modelled SD per year of the grid"}]
         )
-    measured = fit.predict(x_now + x_per_year * t)
+    x_read = x_now + x_per_year * t
+    measured = fit.predict(x_read)
     horizon = float(t[-1])
     return Comparison(
         section_id=section_id,
@@ -206,4 +238,5 @@ def compare(
             lv: years_to_limit(fit, lim, x_now, x_per_year, horizon) for lv, lim in limits.items()
         },
         modelled_years_to=years_to_levels(t, modelled, limits),
+        warnings=tuple(fit.warnings(float(x_read.min()), float(x_read.max()))),
     )
