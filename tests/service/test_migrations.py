@@ -108,7 +108,7 @@ def test_alembic_upgrade_downgrade_upgrade(tmp_path):
     with sqlite3.connect(db) as con:
         assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
         fks = con.execute("PRAGMA foreign_key_list(alerts)").fetchall()
-        assert {f[2] for f in fks} == {"jobs", "checks", "studies"}
+        assert {f[2] for f in fks} == {"jobs", "checks", "studies", "recordings"}
         assert {"study_id", "window_index", "run_index"} <= _columns(db, "jobs")
         assert {"study_id", "line_id", "run_index", "chainage_m"} <= _columns(db, "checks")
     _run([*alembic, "downgrade", "0008_lines"], db)  # 0009_studies down: table and columns
@@ -121,6 +121,20 @@ def test_alembic_upgrade_downgrade_upgrade(tmp_path):
     with sqlite3.connect(db) as con:
         fks = con.execute("PRAGMA foreign_key_list(forecasts)").fetchall()
         assert {(f[2], f[6]) for f in fks} == {("studies", "CASCADE")}
+    # 0011_recording_alerts down: recording_id goes, job_id is required again; and up
+    _run([*alembic, "downgrade", "0010_forecasts"], db)
+    for table in ("checks", "alerts"):
+        assert "recording_id" not in _columns(db, table)
+        with sqlite3.connect(db) as con:
+            cols = {r[1]: r[3] for r in con.execute(f"PRAGMA table_info({table})")}
+        assert cols["job_id"] == 1  # NOT NULL
+    assert "measured_note" not in _columns(db, "forecasts")
+    _run([*alembic, "upgrade", "head"], db)
+    for table in ("checks", "alerts"):
+        with sqlite3.connect(db) as con:
+            cols = {r[1]: r[3] for r in con.execute(f"PRAGMA table_info({table})")}
+        assert "recording_id" in cols and cols["job_id"] == 0
+    assert "measured_note" in _columns(db, "forecasts")
     _run([*alembic, "downgrade", "base"], db)
     assert _tables(db) == set()
     _run([*alembic, "upgrade", "head"], db)

@@ -26,6 +26,24 @@ class AlertStatus(StrEnum):
 ALERT_STATUSES: tuple[str, ...] = tuple(s.value for s in AlertStatus)
 
 
+class AlertSource(StrEnum):
+    """What raised an alert: an ad-hoc job, a line study, or a geometry recording's checks."""
+
+    JOB = "job"
+    STUDY = "study"
+    RECORDING = "recording"
+
+
+ALERT_SOURCES: tuple[str, ...] = tuple(s.value for s in AlertSource)
+
+
+def source_of(recording_id: int | None, study_id: int | None) -> AlertSource:
+    """The source of an alert from its scope columns."""
+    if recording_id is not None:
+        return AlertSource.RECORDING
+    return AlertSource.STUDY if study_id is not None else AlertSource.JOB
+
+
 class AlertTransitionError(Exception):
     """An alert status change that is not allowed (acknowledging a resolved alert...)."""
 
@@ -36,9 +54,10 @@ class AlertTransitionError(Exception):
 
 
 def raise_alerts(
-    session: Session, job_id: int, flagged: Iterable[tuple[CheckRow, checks.Check]]
+    session: Session, job_id: int | None, flagged: Iterable[tuple[CheckRow, checks.Check]]
 ) -> list[AlertRow]:
-    """One open alert per assessed check that reached a level (check rows already added)."""
+    """One open alert per assessed check that reached a level (check rows already added);
+    ``job_id`` None for a recording's checks (the caller sets the alert's scope)."""
     out = []
     for crow, chk in flagged:
         if chk.level is None or not chk.assessed:

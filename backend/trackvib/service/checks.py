@@ -318,14 +318,17 @@ def check_section(
 
 
 def evaluate(
-    summary: dict[str, Any], sections: list[dict[str, Any]], quantities: dict[str, Any]
+    summary: dict[str, Any],
+    sections: list[dict[str, Any]],
+    quantities: dict[str, Any],
+    applies_to: str = "response",
 ) -> list[Check]:
-    """One check per section and configured response quantity (quantities set to null are
-    skipped; geometry quantities are checked on recordings, not here)."""
+    """One check per section and configured quantity of ``applies_to`` (quantities set to
+    null are skipped): "response" for a job's result sections, "geometry" for the sections
+    of a recording's quality (the values under each QuantitySpec's ``source``)."""
     out: list[Check] = []
-    response = quantities_for("response")
     for section in sections:
-        for name in response:
+        for name in quantities_for(applies_to):
             rule = quantities.get(name)
             if rule is None or not rule.get("enabled", True):
                 continue

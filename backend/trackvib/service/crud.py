@@ -213,9 +213,10 @@ def queued_count(session: Session) -> int:
     return session.scalar(select(func.count()).where(JobRow.status == "queued")) or 0
 
 
-def check_row(chk: checks.Check, job_id: int, **scope: Any) -> CheckRow:
+def check_row(chk: checks.Check, job_id: int | None, **scope: Any) -> CheckRow:
     """The row of one check of job ``job_id``; ``scope``: a line study's ``study_id``,
-    ``line_id``, ``run_index`` and ``chainage_m``."""
+    ``line_id``, ``run_index`` and ``chainage_m``, or a recording's ``recording_id`` (with
+    ``job_id`` None), ``line_id`` and ``chainage_m``."""
     return CheckRow(
         job_id=job_id,
         section_id=chk.section_id,

@@ -163,7 +163,10 @@ class CheckRow(Base):
     __table_args__ = (Index("ix_checks_section_created", "section_id", "created_at"),)
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    job_id: Mapped[int] = mapped_column(ForeignKey("jobs.id", ondelete="CASCADE"), index=True)
+    # the job checked; None for a recording's geometry check (recording_id)
+    job_id: Mapped[int | None] = mapped_column(
+        ForeignKey("jobs.id", ondelete="CASCADE"), index=True
+    )
     section_id: Mapped[str] = mapped_column(String(100))
     quantity: Mapped[str] = mapped_column(String(64))
     unit: Mapped[str] = mapped_column(String(16))
@@ -184,6 +187,10 @@ class CheckRow(Base):
     line_id: Mapped[str | None] = mapped_column(String(64), index=True)
     run_index: Mapped[int | None] = mapped_column(Integer)
     chainage_m: Mapped[float | None] = mapped_column(Float)
+    # a recording's geometry check (EN 13848, on upload): its recording and line
+    recording_id: Mapped[int | None] = mapped_column(
+        ForeignKey("recordings.id", ondelete="CASCADE"), index=True
+    )
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow)
 
 
@@ -192,7 +199,10 @@ class AlertRow(Base):
     __table_args__ = (Index("ix_alerts_section_status", "section_id", "status"),)
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    job_id: Mapped[int] = mapped_column(ForeignKey("jobs.id", ondelete="CASCADE"), index=True)
+    # the job that raised it; None for a recording's geometry alert (recording_id)
+    job_id: Mapped[int | None] = mapped_column(
+        ForeignKey("jobs.id", ondelete="CASCADE"), index=True
+    )
     check_id: Mapped[int] = mapped_column(ForeignKey("checks.id", ondelete="CASCADE"))
     section_id: Mapped[str] = mapped_column(String(100))
     quantity: Mapped[str] = mapped_column(String(64))
@@ -210,6 +220,11 @@ class AlertRow(Base):
     line_id: Mapped[str | None] = mapped_column(String(64), index=True)
     run_index: Mapped[int | None] = mapped_column(Integer)
     chainage_m: Mapped[float | None] = mapped_column(Float)
+    # a recording's geometry alert: its recording (its date is ``recorded_on``)
+    recording_id: Mapped[int | None] = mapped_column(
+        ForeignKey("recordings.id", ondelete="CASCADE"), index=True
+    )
+    recording: Mapped[RecordingRow | None] = relationship(lazy="joined")
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow)
     acknowledged_at: Mapped[datetime | None] = mapped_column(UtcDateTime())
     acknowledged_by: Mapped[str | None] = mapped_column(String(200))
@@ -218,6 +233,11 @@ class AlertRow(Base):
     resolve_comment: Mapped[str | None] = mapped_column(Text)
     resolved_at: Mapped[datetime | None] = mapped_column(UtcDateTime())
     resolved_by: Mapped[str | None] = mapped_column(String(200))
+
+    @property
+    def recorded_on(self) -> date | None:
+        """The date of the recording that raised it (None: not a recording's alert)."""
+        return None if self.recording is None else self.recording.recorded_on
 
 
 class ServiceHeartbeatRow(Base):
@@ -428,6 +448,8 @@ class ForecastRow(Base):
     measured: Mapped[list[Any] | None] = mapped_column(JSON)
     profiles: Mapped[dict[str, Any] | None] = mapped_column(JSON)
     warnings: Mapped[list[Any] | None] = mapped_column(JSON)
+    # why there is no measured trend (e.g. the recordings share one date), else None
+    measured_note: Mapped[str | None] = mapped_column(Text)
     mgt_per_year: Mapped[float | None] = mapped_column(Float)
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow)
     created_by: Mapped[str | None] = mapped_column(String(100))

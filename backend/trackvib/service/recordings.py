@@ -18,9 +18,10 @@ from trackvib.geometry import (
     window_grid,
 )
 from trackvib.geometry.recording import LEVEL, LEVEL_RIGHT
+from trackvib.service import alerts, checks, crud
 from trackvib.service.checks import LEVELS, QUANTITIES, level_of, quantities_for, worst_level
 from trackvib.service.limit_defaults import load_default_limit_set
-from trackvib.service.models import RecordingProfileRow, RecordingRow
+from trackvib.service.models import AlertRow, RecordingProfileRow, RecordingRow
 
 WINDOW_M = 200.0  # the SD window of the contract (EN 13848-6 style fixed lengths)
 ISOLATED = "longitudinal_level_d1_mm"
@@ -155,6 +156,60 @@ def quality(
         "forward and backward (trackvib.geometry.d1_filter)",
     }
     return block, d1
+
+
+# ---- checks and alerts ----------------------------------------------------------------
+
+
+def _worst_at(quality_block: dict[str, Any], quantity: str, a: float, b: float) -> float | None:
+    """The chainage of the worst value of ``quantity`` in a..b (m): the largest isolated
+    defect's peak, or the middle of the window of the largest SD."""
+    if quantity == ISOLATED:
+        inside = [d for d in quality_block["isolated_defects"] if a <= d["chainage_m"] <= b]
+        return max(inside, key=lambda d: d["value_mm"])["chainage_m"] if inside else None
+    inside = [w for w in quality_block["sd"] if w["from_m"] < b and w["to_m"] > a]
+    if not inside:
+        return None
+    w = max(inside, key=lambda w: w["sd_mm"])
+    return 0.5 * (w["from_m"] + w["to_m"])
+
+
+def raise_recording_alerts(session: Session, row: RecordingRow) -> list[AlertRow]:
+    """Check each line section of a stored recording's quality against its geometry rules
+    (checks.evaluate on the quality sections, the builders crud.check_row and
+    alerts.raise_alerts a study uses) and raise its alerts per ``(line_id, section_id)``,
+    with the recording's id (source "recording"). Adds the rows; the caller commits."""
+    q = row.quality or {}
+    rules = {name: (r or {}).get("rule") for name, r in (q.get("rules") or {}).items()}
+    rules = {k: v for k, v in rules.items() if v}
+    pairs = []
+    for sec in q.get("sections") or []:
+        result = {
+            "id": sec["section_id"],
+            **{QUANTITIES[n].source: sec.get(QUANTITIES[n].source) for n in (ISOLATED, SD)},
+            "assessed": sec.get("assessed", False),
+            "covered_from_m": sec.get("from_m"),
+            "covered_to_m": sec.get("to_m"),
+        }
+        for chk in checks.evaluate({}, [result], rules, applies_to="geometry"):
+            at = _worst_at(q, chk.quantity, sec["from_m"], sec["to_m"])
+            crow = crud.check_row(
+                chk, None, line_id=row.line_id, recording_id=row.id, chainage_m=at
+            )
+            session.add(crow)
+            pairs.append((crow, chk))
+    session.flush()
+    raised = alerts.raise_alerts(session, None, pairs)
+    at = {crow.id: crow.chainage_m for crow, _ in pairs}
+    on = row.recorded_on.isoformat() if row.recorded_on else "undated"
+    for alert in raised:
+        alert.line_id, alert.recording_id = row.line_id, row.id
+        alert.chainage_m = at[alert.check_id]
+        where = "" if alert.chainage_m is None else f" at {alert.chainage_m:.1f} m"
+        alert.message = (
+            f"{alert.message}{where} (line {row.line_id}, recording {row.id} of {on})"
+        )
+    return raised
 
 
 # ---- storage --------------------------------------------------------------------------

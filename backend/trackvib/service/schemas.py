@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from datetime import datetime
+from datetime import date, datetime
 from typing import Annotated, Any, Generic, Literal, TypeVar
 
 from pydantic import (
@@ -12,12 +12,14 @@ from pydantic import (
     Field,
     GetCoreSchemaHandler,
     GetJsonSchemaHandler,
+    computed_field,
     create_model,
     field_validator,
     model_validator,
 )
 
-from trackvib.service.alerts import ALERT_STATUSES
+from trackvib.service import alerts
+from trackvib.service.alerts import ALERT_SOURCES, ALERT_STATUSES
 from trackvib.service.checks import (
     APPLIES_TO,
     LEVELS,
@@ -33,6 +35,7 @@ T = TypeVar("T")
 JobStatus = Literal[JOB_STATUSES]  # type: ignore[valid-type]  # defined in jobs.lifecycle
 AlertLevel = Literal[LEVELS]  # type: ignore[valid-type]  # defined in checks
 AlertStatus = Literal[ALERT_STATUSES]  # type: ignore[valid-type]  # defined in alerts
+AlertSource = Literal[ALERT_SOURCES]  # type: ignore[valid-type]  # defined in alerts
 
 SCENARIO_EXAMPLE: dict[str, Any] = {
     "vehicle": {"type": "moving_load", "loads_kN": [100], "offsets_m": [0]},
@@ -389,7 +392,7 @@ class CheckOut(BaseModel):
     model_config = ConfigDict(from_attributes=True)
 
     id: int
-    job_id: int
+    job_id: int | None = Field(None, description="None: a recording's check")
     section_id: str
     quantity: str
     unit: str
@@ -564,7 +567,7 @@ class AlertOut(BaseModel):
     model_config = ConfigDict(from_attributes=True)
 
     id: int
-    job_id: int
+    job_id: int | None = Field(None, description="None: a recording's alert")
     check_id: int
     section_id: str
     quantity: str
@@ -590,6 +593,13 @@ class AlertOut(BaseModel):
         description="Index of the study's run (vehicle and speed)",
     )
     chainage_m: float | None = Field(None, description="Chainage of the worst value, m")
+    recording_id: int | None = Field(None, description="The recording whose checks raised it")
+    recorded_on: date | None = Field(None, description="That recording's date")
+
+    @computed_field(description="What raised it: job, study or recording (GET /statuses)")
+    @property
+    def source(self) -> AlertSource:
+        return alerts.source_of(self.recording_id, self.study_id).value
 
 
 class AcknowledgeIn(BaseModel):

@@ -185,6 +185,7 @@ def _store(session, line_id: str, body: RecordingIn, profile, user: str) -> Reco
     blob = recordings.pack_profile(profile)
     blob.recording_id = row.id
     session.add(blob)
+    recordings.raise_recording_alerts(session, row)  # its checks, alerts per line section
     audit.record(
         session,
         user,
