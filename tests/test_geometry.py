@@ -194,12 +194,14 @@ def test_sd_on_a_fixed_grid_does_not_depend_on_the_first_sample():
 
     def level(x):
         env = 1.0 + 0.8 * np.sin(2 * np.pi * x / 700.0)  # the SD varies along the line
-        return env * sum(a * np.sin(2 * np.pi * x / w + p) for a, w, p in zip(amp, lam, ph))
+        return env * sum(
+            a * np.sin(2 * np.pi * x / w + p) for a, w, p in zip(amp, lam, ph, strict=True)
+        )
 
     windows = window_grid([(0.0, 600.0), (600.0, 1000.0)])
     sd = {}
     for first in (0.0, 37.5):
-        x = X[X >= first]
+        x = X[first <= X]
         got = sd_per_window(x, d1_filter(x, level(x)), windows=windows)
         sd[first] = {(w.from_m, w.to_m): w.sd_m for w in got}
     for key in [(200.0, 400.0), (400.0, 600.0), (600.0, 800.0), (800.0, 1000.0)]:

@@ -56,3 +56,14 @@ test('a section\'s scope: a line section links to the line view, a job section t
   // section ids may hold colons: the id is the rest of the key
   assert.deepEqual(scopeParams(sectionScope({ id: 'a:b', line_id: 'L' }).key), { section: 'a:b', line_id: 'L' });
 });
+
+test('a recording\'s alert names the recording and its date, and links to the line view on it', async () => {
+  const { alertOriginHref } = await import('../js/state/alertGroups.js');
+  const a = { id: 9, job_id: null, line_id: 'L1', section_id: 'B', recording_id: 7, recorded_on: '2026-10-01', level: 'intervention' };
+  assert.equal(alertOrigin(a), 'recording 7 of 2026-10-01');
+  assert.equal(alertOrigin({ ...a, recorded_on: null }), 'recording 7 (undated)');
+  assert.equal(alertOriginHref(a), '#/lines/L1?recording=7');
+  assert.equal(alertOriginHref(ALERTS[3]), '#/studies/4');
+  assert.equal(alertOriginHref(ALERTS[0]), null);
+  assert.equal(alertGroupKey(a), 'line:L1:B'); // with the studies' alerts of that line section
+});

@@ -28,7 +28,9 @@ def _rough(x: np.ndarray) -> np.ndarray:
     rng = np.random.default_rng(3)
     lam, amp, ph = rng.uniform(4, 20, 12), rng.uniform(0.3, 1.2, 12), rng.uniform(0, 6.3, 12)
     env = 1.0 + 0.8 * np.sin(2 * np.pi * x / 700.0)
-    return env * sum(a * np.sin(2 * np.pi * x / w + p) for a, w, p in zip(amp, lam, ph))
+    return env * sum(
+        a * np.sin(2 * np.pi * x / w + p) for a, w, p in zip(amp, lam, ph, strict=True)
+    )
 
 
 def _dip(x: np.ndarray) -> np.ndarray:
@@ -92,7 +94,11 @@ def test_an_intervention_dip_raises_a_recording_alert_on_its_line_section(client
     items = client.get("/alerts", params={"line_id": "QL"}).json()["items"]
     assert len(items) == 1, items
     a = items[0]
-    assert (a["source"], a["recording_id"], a["recorded_on"]) == ("recording", rec["id"], "2026-10-01")
+    assert (a["source"], a["recording_id"], a["recorded_on"]) == (
+        "recording",
+        rec["id"],
+        "2026-10-01",
+    )
     assert (a["line_id"], a["section_id"], a["level"]) == ("QL", "B", "intervention")
     assert a["quantity"] == "longitudinal_level_d1_mm" and a["job_id"] is None
     assert a["value"] == pytest.approx(peak, abs=1e-3)

@@ -206,9 +206,7 @@ def raise_recording_alerts(session: Session, row: RecordingRow) -> list[AlertRow
         alert.line_id, alert.recording_id = row.line_id, row.id
         alert.chainage_m = at[alert.check_id]
         where = "" if alert.chainage_m is None else f" at {alert.chainage_m:.1f} m"
-        alert.message = (
-            f"{alert.message}{where} (line {row.line_id}, recording {row.id} of {on})"
-        )
+        alert.message = f"{alert.message}{where} (line {row.line_id}, recording {row.id} of {on})"
     return raised
 
 

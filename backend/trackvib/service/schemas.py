@@ -407,6 +407,7 @@ class CheckOut(BaseModel):
     )
     covered_from_m: float | None = None
     covered_to_m: float | None = None
+    recording_id: int | None = Field(None, description="The recording checked (no job)")
     study_id: int | None = Field(None, description="The line study (None: an ad-hoc job)")
     line_id: str | None = Field(None, description="The line (None: an ad-hoc job's section)")
     run: int | None = Field(

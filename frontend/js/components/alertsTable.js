@@ -5,7 +5,7 @@ import { api } from '../api.js';
 import { add, el, clear, fmt, fmtTime, levelBadge, alertStatusBadge, field, nextId, toast } from '../ui.js';
 import { quantityLabel, quantityUnit } from '../state/quantities.js';
 import { can, currentUser } from '../auth.js';
-import { groupAlerts, groupTitle, alertOrigin } from '../state/alertGroups.js';
+import { groupAlerts, groupTitle, alertOrigin, alertOriginHref } from '../state/alertGroups.js';
 import { formatChainage } from '../state/chainage.js';
 
 /** The acknowledgement comment (AlertOut `acknowledge_comment`, earlier `comment`). */
@@ -78,8 +78,8 @@ export function alertRow(a, { onChanged, showSection = true, quantities = new Ma
     el('td', quantityLabel(quantities, a.quantity)),
     el('td.num', a.value === null || a.value === undefined ? '—' : `${fmt(a.value, 4)} ${unit}`),
     el('td.num', a.limit === null || a.limit === undefined ? '—' : `${fmt(a.limit, 4)} ${unit}`),
-    el('td', { style: { whiteSpace: 'nowrap' } }, jobId !== undefined ? el('a', { href: `#/jobs/${jobId}`, 'data-testid': `alert-job-${a.id}` }, `job ${jobId}`) : '—', a.job_label ? el('div.hint', a.job_label) : null,
-      alertOrigin(a) ? el('div.hint', { 'data-testid': `alert-origin-${a.id}` }, el('a', { href: `#/studies/${a.study_id}` }, alertOrigin(a))) : null),
+    el('td', { style: { whiteSpace: 'nowrap' }, 'data-testid': `alert-job-cell-${a.id}` }, jobId !== undefined && jobId !== null ? el('a', { href: `#/jobs/${jobId}`, 'data-testid': `alert-job-${a.id}` }, `job ${jobId}`) : null, a.job_label ? el('div.hint', a.job_label) : null,
+      alertOrigin(a) ? el('div.hint', { 'data-testid': `alert-origin-${a.id}` }, el('a', { href: alertOriginHref(a) }, alertOrigin(a))) : (jobId === undefined || jobId === null ? '—' : null)),
     el('td.small', fmtTime(a.created_at)),
     el('td', alertStatusBadge(a.status)),
     ackCell, acts);
@@ -124,7 +124,7 @@ export function alertRow(a, { onChanged, showSection = true, quantities = new Ma
 export function alertsTable(list, opts) {
   const showSection = opts.showSection !== false;
   const head = el('thead', el('tr', el('th.num', 'Id'), showSection ? el('th', 'Section') : null, el('th', 'Level'), el('th', 'Quantity'), el('th.num', 'Value'), el('th.num', 'Limit'),
-    el('th', 'Job'), el('th', 'Raised'), el('th', 'Status'), el('th', 'Review (who, when, why)'), el('th', 'Actions')));
+    el('th', 'Source (job, study, recording)'), el('th', 'Raised'), el('th', 'Status'), el('th', 'Review (who, when, why)'), el('th', 'Actions')));
   const bodies = opts.grouped
     ? groupAlerts(list).map((g) => el('tbody.alert-group', { 'data-group': g.key, 'data-testid': `alert-group-${g.key}` },
       el('tr.group-head', el('td', { colspan: showSection ? 11 : 10 }, el('strong', groupTitle(g)), ' ', levelBadge(g.worst_level),

@@ -61,7 +61,7 @@ export async function render(main, params) {
   }
   // the plots need their containers in the document to size themselves
   for (const [div, list, p, unit] of plots) {
-    const x = list.map((c) => `job ${c.job_id}`);
+    const x = list.map((c) => (c.job_id === null && c.recording_id ? `recording ${c.recording_id}` : `job ${c.job_id}`));
     const traces = [{
       type: 'scatter', mode: 'lines+markers', name: 'value', x, y: list.map((c) => c.value),
       text: list.map((c) => `${LEVEL_TEXT[checkLevel(c)]}<br>${fmtTime(c.created_at)}`),
@@ -93,7 +93,7 @@ export async function render(main, params) {
     const p = { name: quantityLabel(quantities, c.quantity) };
     const unit = c.unit || quantityUnit(quantities, c.quantity);
     tbody.appendChild(el('tr', { 'data-level': checkLevel(c), 'data-job': c.job_id, 'data-created': c.created_at },
-      el('td', el('a', { href: `#/jobs/${c.job_id}` }, `job ${c.job_id}`)), el('td.small', fmtTime(c.created_at)), el('td', p.name),
+      el('td', c.job_id === null && c.recording_id ? el('a', { href: `#/lines/${encodeURIComponent(c.line_id)}?recording=${c.recording_id}` }, `recording ${c.recording_id}`) : el('a', { href: `#/jobs/${c.job_id}` }, `job ${c.job_id}`)), el('td.small', fmtTime(c.created_at)), el('td', p.name),
       el('td.num', `${fmt(c.value, 4)} ${unit}`), el('td.num', fmt(lim.alert, 4)), el('td.num', fmt(lim.intervention, 4)), el('td.num', fmt(lim.immediate_action, 4)),
       el('td', checkBadge(c))));
   }

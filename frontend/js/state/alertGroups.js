@@ -49,10 +49,18 @@ export function groupTitle(g) {
   return g.kind === 'line' ? `Line ${g.line_id} · section ${g.section_id}${where}` : `Job ${g.job_id ?? '?'} (ad-hoc) · section ${g.section_id}${where}`;
 }
 
-/** What raised an alert of a study: "study 4, run 2" (run index from 0 on the wire, shown from 1). */
+/** What raised an alert of a study or a recording: "study 4, run 2" (run index from 0 on the
+ * wire, shown from 1), "recording 7 of 2026-10-01"; null for an ad-hoc job's. */
 export function alertOrigin(a) {
+  if (has(a.recording_id)) return `recording ${a.recording_id} ${has(a.recorded_on) ? `of ${a.recorded_on}` : '(undated)'}`;
   if (!has(a.study_id)) return null;
   return `study ${a.study_id}${Number.isInteger(a.run) ? `, run ${a.run + 1}` : ''}`;
+}
+
+/** Where the origin of an alert is shown: the study page, or the line view on the recording. */
+export function alertOriginHref(a) {
+  if (has(a.recording_id)) return `#/lines/${encodeURIComponent(a.line_id)}?recording=${encodeURIComponent(a.recording_id)}`;
+  return has(a.study_id) ? `#/studies/${encodeURIComponent(a.study_id)}` : null;
 }
 
 /** The scope of a section of GET /sections (or of an alert): a line's section or an ad-hoc
