@@ -73,3 +73,12 @@ test('interpolation and the profile of a slider position', () => {
   assert.equal(profileAt(p, 9).year, 2);
   assert.equal(profileAt({}, 0).year, null);
 });
+
+test('the recording a forecast starts from: the newest by date then upload, said with the study\'s', async () => {
+  const { newestRecording, startText } = await import('../js/state/forecast.js');
+  const recs = [{ id: 3, recorded_on: '2025-03-01' }, { id: 5, recorded_on: '2026-03-01' }, { id: 4, recorded_on: '2026-03-01' }, { id: 9, recorded_on: null }];
+  assert.equal(newestRecording(recs).id, 5);
+  assert.equal(startText({ recording_id: 5, recorded_on: '2026-03-01', study_recording_id: 3 }), '· starts from recording 5 of 2026-03-01 (the study used recording 3)');
+  assert.equal(startText({ recording_id: 3, recorded_on: '2025-03-01', study_recording_id: 3 }), '· starts from recording 3 of 2025-03-01 (the study\'s)');
+  assert.equal(startText({ recording_id: null }), '· no recording: starts from a zero SD');
+});

@@ -135,6 +135,16 @@ def test_forecast_from_the_form_then_the_plan_in_order(page, server, artifacts):
         page.wait_for_selector(f"[data-testid=forecast-row-{it['section_id']}]")
     assert {m["section_id"] for m in fc["measured"]} == {"S", "W"}
     page.wait_for_selector("[data-testid=measured-row-S]")
+    # a trend through two recordings carries its warning, in view (issue 18, item 3)
+    for m in fc["measured"]:
+        warn = page.locator(f"[data-testid=measured-warning-{m['section_id']}]")
+        assert warn.count() == len(m["warnings"]) >= 1
+        assert warn.first.is_visible()
+        assert "fewer than 3" in warn.first.inner_text()
+        assert warn.first.inner_text() == f"⚠ {m['section_id']}: {m['warnings'][0]}"
+    # which recording the forecast starts from (issue 18, item 16)
+    start = page.inner_text("[data-testid=forecast-start]")
+    assert f"starts from recording {fc['recording_id']} of {fc['recorded_on']}" in start
     # the slider redraws the settlement along the chainage
     page.wait_for_function(
         "() => document.querySelectorAll('#forecast-strip path.js-line').length >= 1"

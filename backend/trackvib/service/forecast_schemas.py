@@ -29,6 +29,13 @@ class ForecastCreate(BaseModel):
     params: dict[str, float | int | str] | None = Field(
         None, description="Model parameter overrides (see GET /forecast-models)"
     )
+    recording_id: int | None = Field(
+        None,
+        ge=1,
+        le=2**63 - 1,
+        description="The recording of the study's line to start from; default the line's "
+        "newest (by date, then upload), even if newer than the study's",
+    )
 
 
 class TrafficPreviewIn(BaseModel):
@@ -96,6 +103,12 @@ class ForecastOut(ForecastSummary):
     limits: dict[str, Any]
     items: list[dict[str, Any]]
     measured: list[dict[str, Any]]
+    measured_note: str | None = Field(
+        None, description="Why there is no measured trend (None: there is one, or sections say)"
+    )
+    study_recording_id: int | None = Field(
+        None, description="The study's own recording (the forecast may start from a newer one)"
+    )
     warnings: list[str]
 
 

@@ -9,17 +9,21 @@ Inputs of a forecast (see docs/forecast.md, "Service"):
 * axle load per run: 2 x the run's static wheel load (``max_static_wheel_load_kN`` of the
   run's stitched sections; the model is per rail, the axle carries two wheels);
 * traffic: the request's, else the study's own ``traffic``;
-* recorded SD per section: ``max_sd_mm`` of the study's recording's quality, else of the
-  line's newest recording, else none;
+* recorded SD per section: ``max_sd_mm`` of the quality of the recording the request names
+  (``recording_id``, one of the line's), else of the line's newest recording (by date, then
+  upload: a recording newer than the study's is where the track is now), else none;
 * limits: the ``longitudinal_level_sd_mm`` rule of the study's limit snapshot (the shipped
   default where a set predates the geometry quantities), in the order of checks.LEVELS.
 
-The measured trend: with two or more dated recordings of the line, the D1 SD of each section
-(``max_sd_mm``) is fitted against cumulative tonnage, the tonnage at each recording being the
-forecast's MGT per year x the years since the first recording (assumed: the forecast's traffic
-has run steadily since then). The linear fit is used unless the exponential one has a smaller
-residual (both exact with two recordings: then linear). It is set beside the modelled SD on the
-forecast's time axis (years from the forecast's starting recording) with the difference.
+The measured trend: with recordings of the line on two or more dates, the D1 SD of each
+section (``max_sd_mm``) is fitted against cumulative tonnage, the tonnage at each date being
+the forecast's MGT per year x the years since the first date (assumed: the forecast's traffic
+has run steadily since then). Recordings of the same date count as one point (the mean of
+their SDs). The linear fit is used unless the exponential one has a smaller residual (both
+exact with two dates: then linear). It is set beside the modelled SD on the forecast's time
+axis (years from the forecast's starting recording) with the difference, and carries the
+fit's warnings (fewer than 3 points, read more than 3 spans beyond its data). Without a trend,
+``measured_note`` says why.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import math
 from datetime import date, timedelta
 from typing import Any
 
+import numpy as np
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
@@ -161,12 +166,25 @@ def axle_loads_kN(study: StudyRow) -> list[float]:
     return loads
 
 
-def starting_recording(session: Session, study: StudyRow) -> RecordingRow | None:
-    """The study's recording, else the line's newest (by date, then upload)."""
-    if study.recording_id is not None:
-        row = session.get(RecordingRow, study.recording_id)
-        if row is not None:
-            return row
+def starting_recording(
+    session: Session, study: StudyRow, recording_id: int | None = None
+) -> RecordingRow | None:
+    """The recording ``recording_id`` (one of the study's line, else ForecastInputError on
+    ``recording_id``), else the line's newest (by date, then upload), even when newer than
+    the study's own recording: the forecast starts from the track as last measured."""
+    if recording_id is not None:
+        row = session.get(RecordingRow, recording_id)
+        if row is None or row.line_id != study.line_id:
+            raise ForecastInputError(
+                [
+                    {
+                        "loc": ["body", "recording_id"],
+                        "msg": f"recording {recording_id} is not a recording of line "
+                        f"{study.line_id!r} (GET /lines/{study.line_id}/recordings lists them)",
+                    }
+                ]
+            )
+        return row
     rows = list_recordings(session, study.line_id)
     if not rows:
         return None
@@ -208,10 +226,10 @@ def compute(
     years: float,
     traffic: list[dict[str, Any]],
     params: dict | None,
+    start: RecordingRow | None = None,
 ) -> dict[str, Any]:
-    """Run the forecast; the fields of a ForecastRow (status succeeded, or failed with the
-    package's message)."""
-    start = starting_recording(session, study)
+    """Run the forecast from the recording ``start`` (:func:`starting_recording`); the fields
+    of a ForecastRow (status succeeded, or failed with the package's message)."""
     base: dict[str, Any] = {
         "recording_id": None if start is None else start.id,
         "recorded_on": None
@@ -249,6 +267,7 @@ def compute(
             "error": "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in err.errors),
         }
     out = result.to_dict()
+    measured, note = measured_trends(session, study.line_id, start, result, limits)
     return {
         **base,
         "status": JobStatus.SUCCEEDED.value,
@@ -258,7 +277,8 @@ def compute(
         "warnings": out["warnings"],
         "mgt_per_year": out["mgt_per_year"],
         "profiles": result.profiles_to_dict(PROFILE_EVERY_YEARS),
-        "measured": measured_trends(session, study.line_id, start, result, limits),
+        "measured": measured,
+        "measured_note": note,
     }
 
 
@@ -268,12 +288,16 @@ def measured_trends(
     start: RecordingRow | None,
     result: fc.Forecast,
     limits: dict[str, float | None],
-) -> list[dict[str, Any]]:
-    """Per section with two or more dated recordings: the fitted trend against tonnage and
-    its comparison with the modelled SD (see the module docstring)."""
+) -> tuple[list[dict[str, Any]], str | None]:
+    """Per section with recordings on two or more dates: the fitted trend against tonnage and
+    its comparison with the modelled SD (see the module docstring); and, when no section has
+    one, why (else None)."""
     rows = [r for r in list_recordings(session, line_id) if r.recorded_on is not None]
-    if len(rows) < 2 or not result.mgt_per_year > 0:
-        return []
+    note = no_trend_note(len(list_recordings(session, line_id)), [r.recorded_on for r in rows])
+    if note is not None:
+        return [], note
+    if not result.mgt_per_year > 0:
+        return [], "no traffic (0 MGT per year): the recordings cannot be placed on a tonnage"
     rows.sort(key=lambda r: (r.recorded_on, r.id))
     first = rows[0].recorded_on
     now = start.recorded_on if start is not None and start.recorded_on else rows[-1].recorded_on
@@ -286,10 +310,11 @@ def measured_trends(
     for item in result.items:
         pts = [(r, recorded_sd(r).get(item.section_id)) for r in rows]
         pts = [(r, v) for r, v in pts if v is not None]
-        if len({r.recorded_on for r, _ in pts}) < 2:
+        dates = sorted({r.recorded_on for r, _ in pts})
+        if len(dates) < 2:
             continue
-        x = [mgt(r.recorded_on) for r, _ in pts]
-        sd = [v for _, v in pts]
+        x = [mgt(d) for d in dates]  # one point per date: the mean SD of its recordings
+        sd = [float(np.mean([v for r, v in pts if r.recorded_on == d])) for d in dates]
         fits = fc.fit_trends(x, sd, x_unit="MGT")
         fit = fits["linear"]
         expo = fits.get("exponential")
@@ -312,7 +337,31 @@ def measured_trends(
                 ],
             }
         )
-    return out
+    if not out:
+        return [], "no section has a recorded SD on two or more dates: no measured trend"
+    return out, None
+
+
+def no_trend_note(recordings: int, dates: list[date]) -> str | None:
+    """Why the line's recordings (``recordings`` in all, ``dates`` those of the dated ones)
+    give no trend: fewer than two distinct dates; None when they can."""
+    distinct = sorted(set(dates))
+    if len(distinct) >= 2:
+        return None
+    undated = recordings - len(dates)
+    tail = f" ({undated} undated, not counted)" if undated else ""
+    if not distinct:
+        return f"the line has {recordings} recording(s), none dated{tail}: no measured trend"
+    if len(dates) == 1:
+        return (
+            f"the line has one dated recording ({distinct[0].isoformat()}){tail}: a measured "
+            "trend needs recordings on two or more dates"
+        )
+    return (
+        f"the line's {len(dates)} recordings share one date ({distinct[0].isoformat()}){tail}: "
+        "recordings of the same date count as one, and a measured trend needs recordings on "
+        "two or more dates"
+    )
 
 
 def create(
@@ -324,10 +373,13 @@ def create(
     traffic: list | None,
     params: dict | None,
     user: str | None,
+    recording_id: int | None = None,
 ) -> ForecastRow:
-    """Check, compute and add a forecast row (flushed, not committed)."""
+    """Check, compute and add a forecast row (flushed, not committed); it starts from the
+    recording ``recording_id``, else the line's newest."""
     used = check_request(study, model, years, traffic, params)
-    fields = compute(session, study, model, years, used, params)
+    start = starting_recording(session, study, recording_id)
+    fields = compute(session, study, model, years, used, params, start)
     row = ForecastRow(
         study_id=study.id,
         line_id=study.line_id,
@@ -352,6 +404,8 @@ def forecast_out(row: ForecastRow, study: StudyRow | None) -> dict[str, Any]:
         "limits": {"quantity": SD, **(sd_limits(study) if study is not None else {})},
         "items": list(row.items or []),
         "measured": row.measured or [],
+        "measured_note": row.measured_note,
+        "study_recording_id": None if study is None else study.recording_id,
         "warnings": row.warnings or [],
     }
 

@@ -7,7 +7,7 @@ import { el, clear, fmt, fmtFixed, fmtTime, errorBox, loading, levels, statusBad
 import { can, needsRoleNote } from '../auth.js';
 import { loadQuantities } from '../catalog.js';
 import { newPlot, purge, baseLayout, axis, limitTraces, sectionBands, PALETTE } from '../components/plots.js';
-import { defaultTraffic, trafficBody, trafficFigures, trafficErrors, levelAt, profileAt } from '../state/forecast.js';
+import { defaultTraffic, trafficBody, trafficFigures, trafficErrors, levelAt, profileAt, newestRecording, startText } from '../state/forecast.js';
 
 async function levelsLoaded() {
   try { await loadQuantities(); } catch (err) { console.warn('levels: GET /quantities failed', err); }
@@ -18,9 +18,10 @@ async function levelsLoaded() {
 export async function renderForm(main, params) {
   const sid = params.id;
   main.appendChild(loading(`Loading study ${sid}…`));
-  let study; let models;
+  let study; let models; let recs;
   try {
     [study, models] = await Promise.all([api.forecastStudy(sid), api.forecastModels()]);
+    recs = items(await api.recordings(study.line_id));
   } catch (err) {
     clear(main).appendChild(errorBox(err, `Could not load study ${sid} or the forecast models`));
     return null;
@@ -70,6 +71,11 @@ export async function renderForm(main, params) {
   };
   modelSel.addEventListener('change', showModel);
   const years = el('input', { id: 'fc-years', type: 'text', inputmode: 'decimal', value: '10', 'data-testid': 'forecast-years' });
+  // the recording the forecast starts from: the line's newest by default (the service's rule)
+  const recLabel = (r) => `${r.id}: ${r.name}${r.recorded_on ? ` (${r.recorded_on})` : ' (undated)'}${r.id === study.recording_id ? ' — the study\'s' : ''}`;
+  const recSel = el('select', { id: 'fc-recording', 'data-testid': 'forecast-recording' },
+    el('option', { value: '' }, recs.length ? `the line's newest (${recLabel(newestRecording(recs))})` : 'none: the line has no recording'),
+    recs.map((r) => el('option', { value: String(r.id) }, recLabel(r))));
   const tbody = el('tbody');
   // The axle loads and the MGT are the service's (POST /forecast-traffic), asked again as the
   // rows change: `data-state` on the total is "pending" until the answer to the current rows.
@@ -136,7 +142,8 @@ export async function renderForm(main, params) {
   form.append(
     el('h2', 'Model and horizon'),
     el('div.row', el('div.field', el('label', { for: 'fc-model' }, 'Model'), modelSel),
-      el('div.field', el('label', { for: 'fc-years' }, 'Horizon', el('span.unit', ' [years]')), years)),
+      el('div.field', el('label', { for: 'fc-years' }, 'Horizon', el('span.unit', ' [years]')), years),
+      el('div.field', el('label', { for: 'fc-recording' }, 'Starts from recording'), recSel)),
     modelInfo,
     el('details', { 'data-testid': 'forecast-params' }, el('summary', 'Model parameters (defaults with their sources; change to calibrate)'),
       el('div.table-wrap', el('table.data', el('thead', el('tr', el('th', 'parameter'), el('th', 'value'), el('th', 'unit'), el('th', 'source'), el('th', 'meaning'))), paramBody))),
@@ -157,6 +164,7 @@ export async function renderForm(main, params) {
     const body = { model: modelSel.value, years: Number(String(years.value).replace(',', '.')), traffic: trafficBody(rows) };
     const prm = paramsBody();
     if (Object.keys(prm).length) body.params = prm;
+    if (recSel.value) body.recording_id = Number(recSel.value);
     submit.disabled = true;
     try {
       const fc = await api.createForecast(study.id, body);
@@ -186,7 +194,7 @@ export async function render(main, params) {
     el('div.row', statusBadge(fc.status),
       el('span.muted', `study ${fc.study_id} · line `), el('a', { href: `#/lines/${encodeURIComponent(fc.line_id)}/plan`, 'data-testid': 'forecast-plan-link' }, `${fc.line_id} plan`),
       el('span.muted', `· ${fmt(fc.years_horizon)} years · ${fmtFixed(fc.mgt_per_year, 2)} MGT/year · made ${fmtTime(fc.created_at)}`),
-      fc.recorded_on ? el('span.muted', `· starts from the recording of ${fc.recorded_on}`) : el('span.muted', '· no recording: starts from a zero SD')))));
+      el('span.muted', { 'data-testid': 'forecast-start' }, startText(fc))))));
   if (fc.status !== 'succeeded') {
     main.appendChild(el('div.error-box', { role: 'alert', 'data-testid': 'forecast-error' }, `The forecast ${fc.status}: ${fc.error || 'no reason given'}`));
     return null;
@@ -226,8 +234,11 @@ export async function render(main, params) {
   const meas = fc.measured || [];
   const measPanel = el('div.panel', { 'data-testid': 'forecast-measured' }, el('h2', 'Measured trend against the model'));
   if (!meas.length) {
-    measPanel.appendChild(el('div.empty', 'The line has fewer than two dated recordings: no measured trend.'));
+    measPanel.appendChild(el('div.empty', { 'data-testid': 'measured-note' }, `No measured trend: ${fc.measured_note || 'the line has no recordings on two or more dates'}.`));
   } else {
+    for (const m of meas) {
+      for (const w of m.warnings || []) measPanel.appendChild(el('div.warn-box', { 'data-testid': `measured-warning-${m.section_id}`, role: 'note' }, `⚠ ${m.section_id}: ${w}`));
+    }
     measPanel.appendChild(el('div.hint', 'The D1 SD of each section over the line\'s recordings, fitted against tonnage, evaluated on the forecast\'s years beside the modelled SD (difference = modelled − measured).'));
     measPanel.appendChild(el('div.table-wrap', el('table.data', { 'data-testid': 'measured-table' },
       el('thead', el('tr', el('th', 'section'), el('th', 'fit'), el('th.num', 'recordings'), el('th.num', `measured SD at ${fmt(horizon)} y [mm]`),

@@ -116,3 +116,17 @@ export function profileAt(profiles, i) {
   const k = Math.max(0, Math.min(n - 1, Math.round(i)));
   return { year: profiles.years[k], chainage_m: profiles.chainage_m, settlement_mm: profiles.settlement_mm[k] };
 }
+
+/** The recording the service starts from by default: the newest by date, then upload. */
+export function newestRecording(recs) {
+  return [...recs].sort((a, b) => String(b.recorded_on || '').localeCompare(String(a.recorded_on || '')) || b.id - a.id)[0];
+}
+
+/** Which recording the forecast starts from, in words (and whether it is the study's). */
+export function startText(fc) {
+  if (fc.recording_id === null || fc.recording_id === undefined) return '· no recording: starts from a zero SD';
+  const rec = `recording ${fc.recording_id}${fc.recorded_on ? ` of ${fc.recorded_on}` : ' (undated)'}`;
+  const vsStudy = fc.study_recording_id === null || fc.study_recording_id === undefined ? ''
+    : fc.study_recording_id === fc.recording_id ? ' (the study\'s)' : ` (the study used recording ${fc.study_recording_id})`;
+  return `· starts from ${rec}${vsStudy}`;
+}

@@ -103,6 +103,7 @@ def create_forecast(
             traffic=None if body.traffic is None else [t.model_dump() for t in body.traffic],
             params=body.params,
             user=principal.name,
+            recording_id=body.recording_id,
         )
     except forecasts.ForecastInputError as err:
         raise _invalid(err, "invalid_forecast") from None
@@ -118,6 +119,7 @@ def create_forecast(
             "model": row.model,
             "years": row.years,
             "traffic": row.traffic,
+            "recording_id": row.recording_id,
             "status": row.status,
         },
     )
