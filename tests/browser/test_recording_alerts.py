@@ -54,7 +54,8 @@ def test_alerts_page_shows_a_recording_alert(page, server, artifacts):
     assert origin.locator("a").get_attribute("href") == f"#/lines/{LINE_ID}?recording={rid}"
     assert "job" not in page.inner_text(f"[data-testid=alert-job-cell-{alert['id']}]")
     text = row.inner_text()
-    assert "Intervention (IL)" in text and f"{peak:.4g}" in text.replace("\u202f", "")
+    assert "Intervention (IL)" in text
+    assert f"{peak:.5g} mm\t{alert['limit']:g} mm" in text  # the value as fmt() shows it
     # the section list names the line section with its worst open level
     sec = page.locator(f"[data-testid=section-row-RB][data-scope='line:{LINE_ID}:RB']")
     sec.wait_for()
