@@ -57,3 +57,50 @@ test('axis ticks are nice multiples labelled km+m', () => {
   assert.equal(z.ticktext[0], formatChainage(z.tickvals[0], 1));
   assert.match(z.ticktext[0], /^1\+000\.\d$/);
 });
+
+// issue 18 item 4: a chainage field reads km+m or metres, says how it read the text, and
+// refuses a bare decimal that is likely kilometres ("12.4") and a value outside the line
+import { readChainageField, chainageText } from '../js/state/chainage.js';
+
+test('a chainage field shows the km+m it read', () => {
+  assert.deepEqual(readChainageField('12+400'), { value: 12400, shown: '12+400' });
+  assert.deepEqual(readChainageField('12400'), { value: 12400, shown: '12+400' });
+  assert.deepEqual(readChainageField('12+400,5'), { value: 12400.5, shown: '12+400.5' });
+  assert.deepEqual(readChainageField('600'), { value: 600, shown: '0+600' }); // whole metres
+  assert.deepEqual(readChainageField('1250.5'), { value: 1250.5, shown: '1+250.5' }); // clearly metres
+  assert.deepEqual(readChainageField('0+012.4'), { value: 12.4, shown: '0+012.4' }); // metres, said so
+  assert.deepEqual(readChainageField(''), { value: null, shown: '' });
+  assert.equal(chainageText(12.125), '0+012.125');
+});
+
+test('a bare decimal below 1000 is flagged as likely kilometres, with the km+m it would be', () => {
+  for (const [text, km, asMetres] of [['12.4', '12+400', '0+012.4'], ['12.000', '12+000', '0+012'], ['12,8', '12+800', '0+012.8'], ['0.5', '0+500', '0+000.5']]) {
+    const r = readChainageField(text);
+    assert.equal(r.value, undefined, text);
+    assert.equal(r.shown, asMetres, text); // what the text reads as metres, beside the field
+    assert.match(r.error, new RegExp(`did you mean ${km.replace('+', '\\+')}\\?`), text);
+    assert.match(r.error, /km\+m/);
+  }
+  assert.match(readChainageField('12.4').error, /^12\.4 m — did you mean 12\+400\?/);
+});
+
+test('a line range refuses a value outside it on the field, and settles the ambiguity', () => {
+  const range = { from_m: 12000, to_m: 16000, name: 'line L7' };
+  assert.deepEqual(readChainageField('12+400', range), { value: 12400, shown: '12+400' });
+  const far = readChainageField('17+000', range);
+  assert.equal(far.value, undefined);
+  assert.equal(far.shown, '17+000');
+  assert.match(far.error, /outside line L7 \(12\+000 – 16\+000\)/);
+  const short = readChainageField('12400', { from_m: 0, to_m: 5000 });
+  assert.match(short.error, /outside the line \(0\+000 – 5\+000\)/);
+  // "12.4" on a 12+000-16+000 line: 12.4 m is off the line, 12+400 is on it
+  const km = readChainageField('12.4', range);
+  assert.match(km.error, /^12\.4 m — did you mean 12\+400\?/);
+  assert.match(km.error, /outside line L7/);
+  // on a line from 0 to 100 m, 12.4 m lies on the line and 12+400 does not: read as metres
+  assert.deepEqual(readChainageField('12.4', { from_m: 0, to_m: 100 }), { value: 12.4, shown: '0+012.4' });
+  // the ends are inside
+  assert.equal(readChainageField('16+000', range).value, 16000);
+  assert.equal(readChainageField('12+000', range).value, 12000);
+  assert.match(readChainageField('km 12', range).error, /not a chainage/);
+});

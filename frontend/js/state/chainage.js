@@ -42,6 +42,49 @@ export function parseChainage(text) {
   return { value: m[1] === '-' ? -v : v };
 }
 
+/** Chainage shown in a form field: km+m, with the decimals the value needs (up to 3). */
+export function chainageText(m) {
+  if (typeof m !== 'number' || !Number.isFinite(m)) return '';
+  let d = 0;
+  while (d < 3 && Math.abs(Math.round(m * 10 ** d) - m * 10 ** d) > 1e-6) d += 1;
+  return formatChainage(m, d);
+}
+
+// A bare number with a decimal point below 1000 ("12.4", "12.000") is how line diagrams and
+// timetables write kilometres, so it is more likely km 12.4 than 12.4 m: such a text is refused
+// with the km+m it would be, unless the line's range settles it (12.4 m on the line and
+// 12+400 off it). Whole numbers ("600") and numbers of 1000 or more ("1250.5") read as metres.
+const LIKELY_KM_BELOW_M = 1000;
+const RANGE_TOL_M = 1e-6;
+
+function inRange(v, range) {
+  return v >= range.from_m - RANGE_TOL_M && v <= range.to_m + RANGE_TOL_M;
+}
+
+/** One chainage field as typed: km+m ("12+400") or metres ("12400"). `range` ({from_m, to_m,
+ * name}, metres; null when the field has no line yet) refuses a value outside it. Returns
+ * {value (m, null when blank), shown: the km+m read} or {error, shown}: the text to show beside
+ * the field (what the text reads as, even when refused) and the reason on the field. */
+export function readChainageField(text, range = null) {
+  const p = parseChainage(text);
+  if (p.error) return { error: p.error, shown: '' };
+  if (p.value === null) return { value: null, shown: '' };
+  const v = p.value;
+  const shown = chainageText(v);
+  const t = String(text).trim();
+  const bareDecimal = !t.includes('+') && /[.,]/.test(t) && Math.abs(v) < LIKELY_KM_BELOW_M;
+  const known = range && Number.isFinite(range.from_m) && Number.isFinite(range.to_m);
+  const where = known ? `${range.name || 'the line'} (${formatRange(range.from_m, range.to_m)})` : '';
+  const asKm = chainageText(v * 1000);
+  const settled = known && inRange(v, range) && !inRange(v * 1000, range);
+  if (bareDecimal && !settled) {
+    const off = known && !inRange(v, range) ? `, outside ${where}` : '';
+    return { error: `${t} m — did you mean ${asKm}? ${t} reads as ${shown}${off}: write km+m (${asKm}), or ${shown} for metres`, shown };
+  }
+  if (known && !inRange(v, range)) return { error: `${shown} is outside ${where}`, shown };
+  return { value: v, shown };
+}
+
 /** A nice tick step (1, 2 or 5 × 10^n m) giving about `target` ticks over `span` metres. */
 export function tickStep(span, target = 8) {
   const raw = Math.abs(span) / Math.max(1, target);

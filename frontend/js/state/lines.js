@@ -1,16 +1,10 @@
 // A line in the editor (pure: no DOM): the form's rows <-> the body of POST/PUT /api/v1/lines,
 // the import of sections from CSV, and the service's 422 errors keyed by the field they name.
-import { formatChainage, parseChainage } from './chainage.js';
+import { chainageText, parseChainage, readChainageField } from './chainage.js';
+
+export { chainageText };
 
 export const SECTION_CSV_HEADER = ['id', 'label', 'start_m', 'end_m'];
-
-/** Chainage shown in a form field: km+m, with the decimals the value needs (up to 3). */
-export function chainageText(m) {
-  if (typeof m !== 'number' || !Number.isFinite(m)) return '';
-  let d = 0;
-  while (d < 3 && Math.abs(Math.round(m * 10 ** d) - m * 10 ** d) > 1e-6) d += 1;
-  return formatChainage(m, d);
-}
 
 /** An empty editor row after `rows` (its start at the last row's end). */
 export function newSectionRow(rows = []) {
@@ -49,7 +43,7 @@ export function lineBody(form) {
   body.sections = (form.rows || []).map((r, i) => {
     const s = { id: String(r.id || '').trim(), label: String(r.label || '') };
     for (const [k, name] of [['start', 'start_m'], ['end', 'end_m']]) {
-      const p = parseChainage(r[k]);
+      const p = readChainageField(r[k]);
       if (p.error) errors.push({ key: `sections.${i}.${name}`, msg: p.error });
       else if (p.value === null) errors.push({ key: `sections.${i}.${name}`, msg: 'required' });
       else s[name] = p.value;

@@ -1,9 +1,8 @@
 // A line study in the form (pure: no DOM): the form -> the body of POST /api/v1/studies (and
 // /studies/estimate, the same body), and the texts for its estimate and its progress.
-import { parseChainage, formatRange } from './chainage.js';
+import { readChainageField, formatRange, chainageText } from './chainage.js';
 import { parseNumber } from './numbers.js';
 import { isActive } from './jobs.js';
-import { chainageText } from './lines.js';
 
 /** The form's starting state for a line (LineOut or null) and its recordings. */
 export function studyForm(line, recordings = []) {
@@ -13,6 +12,7 @@ export function studyForm(line, recordings = []) {
     line_version: '',
     from: line ? chainageText(line.start_m) : '',
     to: line ? chainageText(line.end_m) : '',
+    range: line ? lineRange(line) : null, // From and To must lie on the line
     source: latest ? String(latest.id) : 'none', // a recording id, 'psd' or 'none'
     spectrum: 'fra-5',
     seed: '0',
@@ -21,6 +21,11 @@ export function studyForm(line, recordings = []) {
     label: '',
     window_m: '',
   };
+}
+
+/** A line's chainage range for readChainageField: {from_m, to_m, name}. */
+export function lineRange(line) {
+  return { from_m: line.start_m, to_m: line.end_m, name: `line ${line.id}` };
 }
 
 /** A new run row (the last row's vehicle, so adding a speed is one field). */
@@ -41,7 +46,7 @@ export function studyBody(form) {
     else body.line_version = v.value;
   }
   for (const [k, name] of [['from', 'from_m'], ['to', 'to_m']]) {
-    const p = parseChainage(form[k]);
+    const p = readChainageField(form[k], form.range);
     if (p.error) errors.push({ key: name, msg: p.error });
     else if (p.value === null) errors.push({ key: name, msg: 'required (km+m or metres)' });
     else body[name] = p.value;
