@@ -28,15 +28,38 @@ def _prune(d: Any) -> Any:
     return d
 
 
+def _km_m(m: float) -> str:
+    """Metres as km+m: 12000 -> "12+000" (the dashboard's chainage)."""
+    km, rest = divmod(round(m), 1000)
+    return f"{km}+{rest:03d}"
+
+
+def _shorter_than_a_bay(track: Any, sec: dict[str, Any], overrides: dict[str, Any]) -> str:
+    """Why a section is shorter than one sleeper bay of its track, or "" (not shorter, or the
+    end is not after the start: reported apart). Chainages are metres: a section typed as
+    decimal kilometres ("12.000" to "12.300") arrives a few metres long."""
+    length = sec["end_m"] - sec["start_m"]
+    bay = solver_adapter.sleeper_spacing_m(track, overrides)
+    if bay is None or length <= 0 or length >= bay:
+        return ""
+    return (
+        f"section {sec['id']!r} is {length:g} m long ({sec['start_m']:g} to {sec['end_m']:g} m), "
+        f"shorter than one sleeper bay ({bay:g} m): chainages are in metres. For kilometres "
+        f"send metres ({sec['start_m'] * 1000:g}), or in the dashboard type km+m "
+        f"({_km_m(sec['start_m'] * 1000)} for km {sec['start_m']:g})"
+    )
+
+
 def check_line(track: Any, sections: list[dict[str, Any]]) -> tuple[Any, list[dict[str, Any]]]:
     """The track and sections of a line body, normalised by the solver's models (TrackSpec /
     TrackOverrides); raises ``LineInvalidError`` listing every problem."""
     problems: list[LineProblem] = []
+    track_ok = True
     try:
         norm_track = _prune(solver_adapter.validate_track(track))
     except solver_adapter.ScenarioInvalidError as err:
         problems += [LineProblem(["track", *e["loc"]], e["msg"]) for e in err.errors]
-        norm_track = track
+        norm_track, track_ok = track, False
     out: list[dict[str, Any]] = []
     seen: dict[str, int] = {}
     prev_end: float | None = None
@@ -71,7 +94,12 @@ def check_line(track: Any, sections: list[dict[str, Any]]) -> tuple[Any, list[di
             problems += [
                 LineProblem(["sections", i, "track", *e["loc"]], e["msg"]) for e in err.errors
             ]
-            overrides = {}
+            overrides = None
+        if overrides is not None and track_ok:
+            short = _shorter_than_a_bay(norm_track, sec, overrides)
+            if short:
+                problems.append(LineProblem(["sections", i, "end_m"], short, "section_too_short"))
+        overrides = overrides or {}
         out.append({**sec, "track": overrides})
     if problems:
         raise LineInvalidError(problems)

@@ -248,6 +248,18 @@ def validate_track(value: Any) -> Any:
     return value if isinstance(value, str) else spec.model_dump(mode="json", exclude_none=True)
 
 
+def sleeper_spacing_m(track: Any, overrides: dict[str, Any]) -> float | None:
+    """The sleeper spacing (one sleeper bay), m, of a checked line track (a preset name or a
+    TrackSpec dict) with a section's checked overrides; None when neither gives one."""
+    from trackvib.solver.scenario import TrackOverrides, TrackSpec, merge_overrides
+    from trackvib.solver.scenario import preset_track_dict as merged
+
+    spec = TrackSpec.model_validate({"preset": track} if isinstance(track, str) else track)
+    d = merge_overrides(merged(spec), TrackOverrides.model_validate(overrides))
+    spacing = (d.get("sleeper") or {}).get("spacing_m")
+    return float(spacing) if spacing is not None else None
+
+
 def validate_track_overrides(value: Any) -> dict[str, Any]:
     """A section's track overrides checked by the solver's ``TrackOverrides``."""
     from pydantic import ValidationError
