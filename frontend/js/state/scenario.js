@@ -26,7 +26,7 @@ export function defaultState(presets) {
     // works it out at constant speed); 'fixed': the duration given.
     duration_mode: 'crossing',
     duration_s: '1.0',
-    time_step_s: '2.5e-4',
+    time_step_s: '', // blank: automatic (the solver picks the step, README "Time step")
     start_position_m: '',
     initial_state: 'static_equilibrium',
     track_gravity: true,
@@ -176,7 +176,7 @@ export function buildScenario(st, presets, defectTypes = {}) {
     s.speed_kmh = num(st.speed_kmh);
   }
   if (durationMode(st) === 'fixed') s.duration_s = num(st.duration_s);
-  s.time_step_s = num(st.time_step_s);
+  if (String(st.time_step_s ?? '').trim() !== '') s.time_step_s = num(st.time_step_s);
   if (st.start_position_m !== '') s.start_position_m = num(st.start_position_m);
   s.initial_state = st.initial_state;
   s.track_gravity = !!st.track_gravity;

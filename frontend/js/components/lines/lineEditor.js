@@ -3,7 +3,13 @@
 // `id,label,start_m,end_m` rows from a CSV file. Errors (the form's own and the service's 422)
 // show next to the field they name. save(body) -> LineOut; the caller posts or puts.
 import { el, clear, field, toast, dismissToasts } from '../../ui.js';
+import { chainageEcho } from '../chainageEcho.js';
 import { lineForm, lineBody, newSectionRow, placeErrors, lineFieldKeys, sectionsFromCsv } from '../../state/lines.js';
+
+// An empty overrides cell: the section runs on the line's track. The hint is words, not a JSON
+// value, so that an empty cell is never read as a soft (or any) ballast (issue 18 item 17).
+const OVERRIDES_HINT = "inherits the line's track";
+const OVERRIDES_TITLE = 'Empty: the line\'s track. To change it on this section, JSON such as {"ballast": {"stiffness_N_per_m": …}}';
 
 /** opts: {line (LineOut or null for a new line), tracks: preset names, save(body), onSaved(line)} */
 export function lineEditor({ line, tracks = [], save, onSaved }) {
@@ -53,10 +59,27 @@ export function lineEditor({ line, tracks = [], save, onSaved }) {
     toast(`${rows.length} section${rows.length === 1 ? '' : 's'} imported from ${file.name}`);
   });
 
+  const submit = el('button.primary', { type: 'submit', 'data-testid': 'line-save' }, line ? `Save as version ${(line.version || 0) + 1}` : 'Create line');
+  // a start or end that cannot be read (or reads as likely kilometres) says so on its field as
+  // the engineer types, and keeps Save disabled until it is fixed
+  const badChainage = new Set();
+  function liveChainage(key, reading) {
+    const f = fieldsOf.get(key);
+    if (reading.error) badChainage.add(key); else badChainage.delete(key);
+    if (f) {
+      f.msg.textContent = reading.error || '';
+      f.msg.classList.toggle('hidden', !reading.error);
+      f.input.classList.toggle('invalid', !!reading.error);
+    }
+    submit.disabled = badChainage.size > 0;
+  }
+
   const tbody = el('tbody');
   const sectionsMsg = slot('sections', null);
   function drawRows() {
     for (const k of [...fieldsOf.keys()]) if (k.startsWith('sections.')) fieldsOf.delete(k);
+    badChainage.clear();
+    submit.disabled = false;
     clear(tbody);
     st.rows.forEach((r, i) => {
       const cell = (k, name, attrs) => {
@@ -67,20 +90,22 @@ export function lineEditor({ line, tracks = [], save, onSaved }) {
         if (k === 'overrides') input.value = r[k];
         input.addEventListener('input', () => { r[k] = input.value; });
         const key = `sections.${i}.${{ id: 'id', label: 'label', start: 'start_m', end: 'end_m', overrides: 'track' }[k]}`;
-        return el('td', input, slot(key, input));
+        const msg = slot(key, input);
+        if (k !== 'start' && k !== 'end') return el('td', input, msg);
+        const echo = chainageEcho(input, { testid: `sec-${k}-${i}-km`, onRead: (reading) => liveChainage(key, reading) });
+        return el('td', input, echo, msg);
       };
       tbody.appendChild(el('tr', { 'data-testid': `sec-row-${i}` },
         cell('id', 'id', { size: 6 }), cell('label', 'label'),
         cell('start', 'start (km+m or m)', { placeholder: '0+000', size: 10, inputmode: 'decimal' }),
         cell('end', 'end (km+m or m)', { placeholder: '0+600', size: 10, inputmode: 'decimal' }),
-        cell('overrides', 'track overrides (JSON)', { placeholder: '{"ballast": {"stiffness_N_per_m": 5e7}}', class: 'mono' }),
+        cell('overrides', 'track overrides (JSON)', { placeholder: OVERRIDES_HINT, title: OVERRIDES_TITLE, class: 'mono' }),
         el('td', el('button.small.danger', { type: 'button', 'data-testid': `sec-remove-${i}`, 'aria-label': `remove section ${i + 1}`, onclick: () => { st.rows.splice(i, 1); drawRows(); } }, '✕')),
         el('td', slot(`sections.${i}`, null))));
     });
   }
   drawRows();
 
-  const submit = el('button.primary', { type: 'submit', 'data-testid': 'line-save' }, line ? `Save as version ${(line.version || 0) + 1}` : 'Create line');
   const trackOptions = [...new Set([st.track, ...tracks])].filter((t) => t && !t.startsWith('{')).map((t) => [t, t]);
   const trackF = st.track && st.track.startsWith('{')
     ? bound('track', { type: 'textarea', label: 'Track (TrackSpec JSON)', testid: 'line-track' })
@@ -95,7 +120,7 @@ export function lineEditor({ line, tracks = [], save, onSaved }) {
       bound('description', { label: 'Description', testid: 'line-description' })),
     el('div.panel-head', { style: { marginTop: '12px' } }, el('h3', 'Sections'),
       el('div.tools',
-        el('span.hint', 'Chainage as km+m (1+250.5) or metres; overrides: the section\'s track parameters as JSON.'),
+        el('span.hint', 'Chainage as km+m (12+400) or metres (12400); a decimal such as 12.4 is refused as likely kilometres. Overrides: the section\'s own track parameters as JSON; empty, it inherits the line\'s track.'),
         el('button.small', { type: 'button', 'data-testid': 'sec-add', onclick: () => { st.rows.push(newSectionRow(st.rows)); drawRows(); } }, '+ Add section'),
         el('button.small', { type: 'button', 'data-testid': 'sec-import', onclick: () => csvInput.click(), title: 'A CSV file with a header id,label,start_m,end_m' }, 'Import CSV…'), csvInput)),
     sectionsMsg,

@@ -2,6 +2,10 @@
 import { el, field } from '../../ui.js';
 import { durationMode } from '../../state/scenario.js';
 
+// Blank time step: the solver's automatic choice (README "Time step"; resolve.py
+// _choose_time_step); the result's run.time_step_s reports the step it used.
+const TIME_STEP_HINT = 'blank: automatic — the solver picks the largest plain step that resolves the model and the defects (at most 2.5e-4 s); the result shows the step used';
+
 export function motionFieldset(ctx) {
   const { st, changed, bind, numericList } = ctx;
   const fs = el('fieldset', { 'data-testid': 'motion-fieldset' }, el('legend', 'Speed, time and initial state'));
@@ -25,7 +29,7 @@ export function motionFieldset(ctx) {
     mode === 'fixed'
       ? bind(st, 'duration_s', { type: 'number', label: 'Duration', unit: 's', path: 'duration_s', testid: 'in-duration' })
       : el('div.field', { 'data-path': 'duration_s' }, el('span.label', 'Duration'), el('span.hint', { 'data-testid': 'duration-auto' }, 'worked out by the solver: until the last wheel has left the last section')),
-    bind(st, 'time_step_s', { type: 'number', label: 'Time step', unit: 's', path: 'time_step_s', testid: 'in-time-step' }),
+    bind(st, 'time_step_s', { type: 'number', label: 'Time step', unit: 's', path: 'time_step_s', testid: 'in-time-step', placeholder: 'automatic', hint: TIME_STEP_HINT }),
     bind(st, 'start_position_m', { type: 'number', label: 'Leading wheel at t = 0', unit: 'm', path: 'start_position_m', testid: 'in-start-position', placeholder: 'default' }),
     bind(st, 'initial_state', {
       type: 'select', label: 'Initial state', path: 'initial_state', testid: 'in-initial-state',

@@ -8,6 +8,7 @@ import { placeErrors } from '../../state/lines.js';
 import { formatRange } from '../../state/chainage.js';
 import { spectrumOptions } from '../../state/spectra.js';
 import { spectraUnavailable } from '../scenario/irregularity.js';
+import { chainageEcho } from '../chainageEcho.js';
 
 /** opts: {lines, line, recordings, vehicles: names, limitSets: names, presets: the GET /presets
  * answer (its "spectra" fill the spectrum select), onLine(lineId), onSubmitted(study)} */
@@ -68,6 +69,13 @@ export function studyFormView({ lines, line, recordings, vehicles, limitSets, pr
     return f;
   };
 
+  // From and To: km+m or metres, the km+m read shown beside the field, on the line's range
+  const bindChainage = (key, opts) => {
+    const f = bind(key, opts);
+    f.input.after(chainageEcho(f.input, { testid: `${opts.testid}-km`, range: () => st.range }));
+    return f;
+  };
+
   const root = el('form.panel.study-form', { 'data-testid': 'study-form', novalidate: true });
   const runsBody = el('tbody');
   const srcBox = el('div.fields');
@@ -112,8 +120,8 @@ export function studyFormView({ lines, line, recordings, vehicles, limitSets, pr
     el('h2', 'New study'),
     el('div.fields', lineSel,
       bind('line_version', { type: 'number', label: 'Line version', testid: 'study-line-version', placeholder: line ? `latest (${line.version})` : 'latest' }),
-      bind('from', { label: 'From (km+m)', testid: 'study-from', errKey: 'from_m', placeholder: '0+000' }),
-      bind('to', { label: 'To (km+m)', testid: 'study-to', errKey: 'to_m', placeholder: '5+000' }),
+      bindChainage('from', { label: 'From (km+m)', testid: 'study-from', errKey: 'from_m', placeholder: '0+000' }),
+      bindChainage('to', { label: 'To (km+m)', testid: 'study-to', errKey: 'to_m', placeholder: '5+000' }),
       bind('limit_set', { type: 'select', label: 'Limit set', testid: 'study-limit-set', options: limitSets.length ? limitSets : [st.limit_set] }),
       bind('label', { label: 'Label', testid: 'study-label', placeholder: 'before tamping' }),
       bind('window_m', { type: 'number', label: 'Window', unit: 'm', testid: 'study-window', placeholder: 'service default' })),
