@@ -169,6 +169,7 @@ export const api = {
   estimateStudy: (body) => request('POST', '/studies/estimate', body),
   createStudy: (body) => request('POST', '/studies', body),
   studySections: (id) => request('GET', `/studies/${enc(id)}/sections`),
+  studySectionsCsv: (id) => requestBlob(`/studies/${enc(id)}/sections.csv`),
   studyEnvelope: (id, quantity) => request('GET', `/studies/${enc(id)}/envelope${qs({ quantity })}`),
   cancelStudy: (id) => request('POST', `/studies/${enc(id)}/cancel`),
   studyReport: (id) => requestBlob(`/studies/${enc(id)}/report`),

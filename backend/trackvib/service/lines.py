@@ -11,6 +11,7 @@ from sqlalchemy.orm import Session
 
 from trackvib.service import solver_adapter
 from trackvib.service.models import LineRow, LineVersionRow, RecordingRow
+from trackvib.service.studies.report import km
 
 
 @dataclass(frozen=True)
@@ -28,12 +29,6 @@ def _prune(d: Any) -> Any:
     return d
 
 
-def _km_m(m: float) -> str:
-    """Metres as km+m: 12000 -> "12+000" (the dashboard's chainage)."""
-    km, rest = divmod(round(m), 1000)
-    return f"{km}+{rest:03d}"
-
-
 def _shorter_than_a_bay(track: Any, sec: dict[str, Any], overrides: dict[str, Any]) -> str:
     """Why a section is shorter than one sleeper bay of its track, or "" (not shorter, or the
     end is not after the start: reported apart). Chainages are metres: a section typed as
@@ -46,7 +41,7 @@ def _shorter_than_a_bay(track: Any, sec: dict[str, Any], overrides: dict[str, An
         f"section {sec['id']!r} is {length:g} m long ({sec['start_m']:g} to {sec['end_m']:g} m), "
         f"shorter than one sleeper bay ({bay:g} m): chainages are in metres. For kilometres "
         f"send metres ({sec['start_m'] * 1000:g}), or in the dashboard type km+m "
-        f"({_km_m(sec['start_m'] * 1000)} for km {sec['start_m']:g})"
+        f"({km(sec['start_m'] * 1000)} for km {sec['start_m']:g})"
     )
 
 

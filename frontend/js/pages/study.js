@@ -1,11 +1,13 @@
 // Studies: #/studies/new?line=L1 (the form) and #/studies/{id} (its progress, polled while it
 // runs, with a link to the line view that shows its results).
 import { api, items } from '../api.js';
-import { el, clear, errorBox, loading, reloadRoute, jobsActive, toast, levelBadge } from '../ui.js';
+import { el, clear, errorBox, loading, reloadRoute, jobsActive, toast, levelBadge, fmt, downloadBlob } from '../ui.js';
 import { can, needsRoleNote } from '../auth.js';
 import { studyFormView } from '../components/study/studyForm.js';
 import { studyProgress } from '../components/study/studyProgress.js';
 import { isStudyActive } from '../state/study.js';
+import { quantitiesOrEmpty } from '../catalog.js';
+import { sectionColumns, sectionRows } from '../state/studySections.js';
 
 export async function render(main, params) {
   return params.id === 'new' ? renderForm(main, params) : renderProgress(main, params.id);
@@ -41,9 +43,41 @@ async function renderForm(main, params) {
   return null;
 }
 
+/** The per-section table of a finished study (GET /studies/{id}/sections, columns from
+ * GET /quantities) with its CSV (GET /studies/{id}/sections.csv, the same figures). */
+async function sectionsTable(id) {
+  const box = el('div.study-sections', { 'data-testid': 'study-sections' }, loading('Loading the sections…'));
+  let answer;
+  let reg;
+  try { [answer, reg] = await Promise.all([api.studySections(id), quantitiesOrEmpty()]); } catch (err) {
+    clear(box).appendChild(errorBox(err, `Could not load the sections of study ${id}`));
+    return box;
+  }
+  const cols = sectionColumns(reg.quantities);
+  const rows = sectionRows(answer.items, cols);
+  const csv = el('button.small', {
+    type: 'button', 'data-testid': 'study-sections-csv',
+    onclick: async () => { try { downloadBlob(await api.studySectionsCsv(id), `study-${id}-sections.csv`); } catch (err) { toast(err.message, true); } },
+  }, 'Download CSV');
+  clear(box).append(
+    el('div.panel-head', el('h3', 'Sections'), el('div.tools', el('span.hint', 'worst value over the runs'), csv)),
+    reg.error ? el('p.hint', `The quantity names could not be read (${reg.error.message}).`) : null,
+    el('div.table-wrap', el('table.data', { 'data-testid': 'study-sections-table' },
+      el('thead', el('tr', el('th', 'Section'), el('th', 'Chainage (km+m)'),
+        cols.map((c) => el('th.num', { 'data-quantity': c.name }, c.label, c.unit ? el('span.unit', ` [${c.unit}]`) : null)),
+        el('th', 'Worst level'), el('th', 'Coverage'))),
+      el('tbody', rows.map((r) => el('tr', { 'data-testid': `study-section-${r.id}`, 'data-section': r.id },
+        el('td', el('strong', r.id), r.label ? el('span.hint', ` ${r.label}`) : null), el('td.mono', r.range),
+        r.values.map((v, i) => el('td.num', { 'data-quantity': cols[i].name }, v === null ? '—' : fmt(v))),
+        el('td', { 'data-testid': `study-section-level-${r.id}` }, r.assessed || r.level ? levelBadge(r.level ?? 'ok') : levelBadge('not_assessed')),
+        el('td', { 'data-testid': `study-section-note-${r.id}` }, r.note)))))));
+  return box;
+}
+
 async function renderProgress(main, id) {
   let timer = null;
   let stopped = false;
+  let drawSeq = 0; // the sections table of the latest draw only
   const prog = studyProgress();
   const head = el('div');
   const actions = el('div.actions');
@@ -75,6 +109,8 @@ async function renderProgress(main, id) {
       result.append(el('p', { 'data-testid': 'study-result' }, 'Worst level: ', levelBadge(s.worst_level),
         s.not_assessed && s.not_assessed.length ? el('span.hint', ` · not assessed: ${s.not_assessed.join(', ')}`) : null,
         s.model_version ? el('span.hint', ` · model ${s.model_version}`) : null));
+      const seq = ++drawSeq;
+      sectionsTable(id).then((t) => { if (!stopped && seq === drawSeq) result.appendChild(t); });
     }
   }
   async function poll() {

@@ -208,6 +208,15 @@ class StudySectionOut(BaseModel):
     assessed: bool
     worst_level: AlertLevel | None
     runs: list[SectionRunOut]
+    values: dict[str, float | None] = Field(
+        default_factory=dict,
+        description="Worst of the runs per result quantity of GET /quantities (by its name, in "
+        "its unit): the largest for a limit from above, the smallest for one from below",
+    )
+    coverage_note: str = Field(
+        "",
+        description='"assessed", or "not assessed: " and per run "not reached" or "partly covered"',
+    )
 
 
 class StudySectionsOut(BaseModel):

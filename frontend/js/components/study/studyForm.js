@@ -129,7 +129,7 @@ export function studyFormView({ lines, line, recordings, vehicles, limitSets, pr
     el('div.panel-head', { style: { marginTop: '10px' } }, el('h3', 'Runs'),
       el('div.tools', el('button.small', { type: 'button', 'data-testid': 'run-add', onclick: () => { st.runs.push(newRun(st.runs)); drawRuns(); estimate(); } }, '+ Add run'))),
     slot('runs', null),
-    el('table.data.rows-table', { 'data-testid': 'runs-table', style: { width: 'auto', minWidth: '420px' } }, el('thead', el('tr', el('th', '#'), el('th', 'Vehicle'), el('th', 'Speed [km/h]'), el('th', ''))), runsBody),
+    el('table.data.rows-table.runs-table', { 'data-testid': 'runs-table' }, el('thead', el('tr', el('th', '#'), el('th', 'Vehicle'), el('th', 'Speed [km/h]'), el('th', ''))), runsBody),
     el('div', { style: { marginTop: '10px' } }, estBox), formErr,
     el('div.row', { style: { marginTop: '10px' } }, submit));
   if (line) estimate();

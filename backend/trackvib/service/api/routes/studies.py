@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 from fastapi import APIRouter, HTTPException, Path, Query
-from fastapi.responses import HTMLResponse
+from fastapi.responses import HTMLResponse, Response
 from sqlalchemy import func, select
 
 from trackvib.service import audit, crud
@@ -26,7 +26,7 @@ from trackvib.service.jobs import lifecycle
 from trackvib.service.jobs.lifecycle import FINAL, JobStatus
 from trackvib.service.models import LineRow, StudyRow
 from trackvib.service.schemas import ErrorOut, Page
-from trackvib.service.studies import create, report, settle, views
+from trackvib.service.studies import create, report, section_table, settle, views
 from trackvib.service.studies.schemas import (
     EnvelopeOut,
     EstimateOut,
@@ -168,8 +168,23 @@ def study_sections(study_id: StudyId, session: SessionDep) -> dict:
         "study_id": study.id,
         "line_id": study.line_id,
         "status": study.status,
-        "items": views.section_rows(study),
+        "items": section_table.with_table_fields(views.section_rows(study)),
     }
+
+
+@router.get(
+    "/{study_id}/sections.csv",
+    responses={**ERRORS, 200: {"content": {"text/csv": {}}, "description": "The table"}},
+    summary="The per-section table as CSV: km+m range, worst value of each quantity, level",
+)
+def study_sections_csv(study_id: StudyId, session: SessionDep) -> Response:
+    study = _study(session, study_id)
+    items = section_table.with_table_fields(views.section_rows(study))
+    return Response(
+        section_table.to_csv(items),
+        media_type="text/csv; charset=utf-8",
+        headers={"Content-Disposition": f'attachment; filename="study-{study.id}-sections.csv"'},
+    )
 
 
 @router.get(

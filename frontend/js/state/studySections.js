@@ -1,0 +1,25 @@
+// A study's per-section table (pure: no DOM): one row per line section of
+// GET /studies/{id}/sections (its `values`: the worst of the runs per quantity, worked out by
+// the service, the same figures as GET /studies/{id}/sections.csv), one column per result
+// quantity that GET /quantities lists (applies_to "response"), in the service's order.
+import { formatRange } from './chainage.js';
+
+/** The quantity columns: [{name, label, unit}] of the served quantities checked on results. */
+export function sectionColumns(quantities) {
+  return [...quantities.values()].filter((q) => (q.applies_to || 'response') === 'response')
+    .map((q) => ({ name: q.name, label: q.label ? q.label.charAt(0).toUpperCase() + q.label.slice(1) : q.name, unit: q.unit || '' }));
+}
+
+/** Sections answer items -> rows {id, label, range (km+m), values: [number|null per column],
+ * level (null: none), assessed, note}. */
+export function sectionRows(items, columns) {
+  return (items || []).map((s) => ({
+    id: s.section_id,
+    label: s.label || '',
+    range: formatRange(s.start_m, s.end_m),
+    values: columns.map((c) => (s.values && Number.isFinite(s.values[c.name]) ? s.values[c.name] : null)),
+    level: s.worst_level ?? null,
+    assessed: !!s.assessed,
+    note: s.coverage_note || (s.assessed ? 'assessed' : 'not assessed'),
+  }));
+}
