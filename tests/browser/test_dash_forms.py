@@ -53,6 +53,27 @@ def _visible_error(page, testid: str) -> str:
     return loc.inner_text()
 
 
+def test_study_runs_table_fits_a_phone(browser, server, artifacts):
+    from .conftest import login
+
+    _ensure(server, SHORT_LINE)
+    context = browser.new_context(viewport={"width": 390, "height": 844})
+    page = context.new_page()
+    try:
+        login(page, server)
+        page.goto(server.url + "/#/studies/new?line=BSEC")
+        page.wait_for_selector("[data-testid=runs-table]")
+        page.click("[data-testid=run-add]")
+        box = page.locator("[data-testid=runs-table]").bounding_box()
+        assert box["x"] >= 0 and box["x"] + box["width"] <= 390, box
+        doc = page.evaluate("() => document.documentElement.scrollWidth")
+        assert doc <= 390, doc
+        shot(page, artifacts / "dash-study-form-phone.png", full_page=True)
+        page.screenshot(path="/tmp/shots/dash-study-form-phone.png", full_page=True)
+    finally:
+        context.close()
+
+
 def test_study_from_reads_km_m_and_refuses_a_decimal_km(page, server, artifacts):
     _ensure(server, KM_LINE)
     page.goto(server.url + "/#/studies/new?line=BKM")
@@ -127,27 +148,6 @@ def test_scenario_time_step_is_automatic_by_default(page, server):
     assert sent["speed_kmh"] == 70 and "time_step_s" not in sent, sent
 
 
-def test_study_runs_table_fits_a_phone(browser, server, artifacts):
-    from .conftest import login
-
-    _ensure(server, SHORT_LINE)
-    context = browser.new_context(viewport={"width": 390, "height": 844})
-    page = context.new_page()
-    try:
-        login(page, server)
-        page.goto(server.url + "/#/studies/new?line=BSEC")
-        page.wait_for_selector("[data-testid=runs-table]")
-        page.click("[data-testid=run-add]")
-        box = page.locator("[data-testid=runs-table]").bounding_box()
-        assert box["x"] >= 0 and box["x"] + box["width"] <= 390, box
-        doc = page.evaluate("() => document.documentElement.scrollWidth")
-        assert doc <= 390, doc
-        shot(page, artifacts / "dash-study-form-phone.png", full_page=True)
-        page.screenshot(path="/tmp/shots/dash-study-form-phone.png", full_page=True)
-    finally:
-        context.close()
-
-
 def test_study_page_section_table(page, server, artifacts):
     from .test_study_form import _finish
 
@@ -173,6 +173,7 @@ def test_study_page_section_table(page, server, artifacts):
     ]
     page.goto(server.url + f"/#/studies/{sid}")
     page.wait_for_selector("[data-testid=study-sections-table] tbody tr")
+    assert "null" not in page.inner_text("[data-testid=study-sections]")
     heads = page.eval_on_selector_all(
         "[data-testid=study-sections-table] thead th[data-quantity]",
         "hs => hs.map(h => h.dataset.quantity)",
@@ -182,14 +183,15 @@ def test_study_page_section_table(page, server, artifacts):
         sec = item["section_id"]
         row = page.locator(f"[data-testid=study-section-{sec}]")
         cells = row.locator("td").all_inner_texts()
+        assert len(cells) == 4 + len(quantities)
         assert cells[0].startswith(sec)
         s, e = int(item["start_m"]), int(item["end_m"])
         assert cells[1] == f"{s // 1000}+{s % 1000:03d} – {e // 1000}+{e % 1000:03d}"
-        for i, q in enumerate(quantities):
+        for q in quantities:
             # the worst of the runs, worked out here from the runs' own figures
             vals = [run[q["source"]] for run in item["runs"] if run.get(q["source"]) is not None]
             want = (max if q["direction"] == "above" else min)(vals) if vals else None
-            text = cells[2 + i]
+            text = row.locator(f"td[data-quantity={q['name']}]").inner_text()
             if want is None:
                 assert text == "—"
             else:

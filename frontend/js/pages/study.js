@@ -1,7 +1,7 @@
 // Studies: #/studies/new?line=L1 (the form) and #/studies/{id} (its progress, polled while it
 // runs, with a link to the line view that shows its results).
 import { api, items } from '../api.js';
-import { el, clear, errorBox, loading, reloadRoute, jobsActive, toast, levelBadge, fmt, downloadBlob } from '../ui.js';
+import { el, clear, add, errorBox, loading, reloadRoute, jobsActive, toast, levelBadge, fmt, downloadBlob } from '../ui.js';
 import { can, needsRoleNote } from '../auth.js';
 import { studyFormView } from '../components/study/studyForm.js';
 import { studyProgress } from '../components/study/studyProgress.js';
@@ -59,18 +59,18 @@ async function sectionsTable(id) {
     type: 'button', 'data-testid': 'study-sections-csv',
     onclick: async () => { try { downloadBlob(await api.studySectionsCsv(id), `study-${id}-sections.csv`); } catch (err) { toast(err.message, true); } },
   }, 'Download CSV');
-  clear(box).append(
+  add(clear(box),
     el('div.panel-head', el('h3', 'Sections'), el('div.tools', el('span.hint', 'worst value over the runs'), csv)),
     reg.error ? el('p.hint', `The quantity names could not be read (${reg.error.message}).`) : null,
     el('div.table-wrap', el('table.data', { 'data-testid': 'study-sections-table' },
-      el('thead', el('tr', el('th', 'Section'), el('th', 'Chainage (km+m)'),
-        cols.map((c) => el('th.num', { 'data-quantity': c.name }, c.label, c.unit ? el('span.unit', ` [${c.unit}]`) : null)),
-        el('th', 'Worst level'), el('th', 'Coverage'))),
+      el('thead', el('tr', el('th', 'Section'), el('th', 'Chainage (km+m)'), el('th', 'Worst level'), el('th', 'Coverage'),
+        cols.map((c) => el('th.num', { 'data-quantity': c.name }, c.label, c.unit ? el('span.unit', ` [${c.unit}]`) : null)))),
       el('tbody', rows.map((r) => el('tr', { 'data-testid': `study-section-${r.id}`, 'data-section': r.id },
-        el('td', el('strong', r.id), r.label ? el('span.hint', ` ${r.label}`) : null), el('td.mono', r.range),
-        r.values.map((v, i) => el('td.num', { 'data-quantity': cols[i].name }, v === null ? '—' : fmt(v))),
+        el('td', el('strong', r.id), r.label ? el('span.hint', ` ${r.label}`) : null),
+        el('td.mono', { style: { whiteSpace: 'nowrap' } }, r.range),
         el('td', { 'data-testid': `study-section-level-${r.id}` }, r.assessed || r.level ? levelBadge(r.level ?? 'ok') : levelBadge('not_assessed')),
-        el('td', { 'data-testid': `study-section-note-${r.id}` }, r.note)))))));
+        el('td', { 'data-testid': `study-section-note-${r.id}` }, r.note),
+        r.values.map((v, i) => el('td.num', { 'data-quantity': cols[i].name }, v === null ? '—' : fmt(v)))))))));
   return box;
 }
 

@@ -78,8 +78,8 @@ export function readChainageField(text, range = null) {
   const asKm = chainageText(v * 1000);
   const settled = known && inRange(v, range) && !inRange(v * 1000, range);
   if (bareDecimal && !settled) {
-    const off = known && !inRange(v, range) ? `, outside ${where}` : '';
-    return { error: `${t} m — did you mean ${asKm}? ${t} reads as ${shown}${off}: write km+m (${asKm}), or ${shown} for metres`, shown };
+    const off = known && !inRange(v, range) ? `; ${t} m is outside ${where}` : '';
+    return { error: `${t} m — did you mean ${asKm}? Type km+m: ${asKm} for km ${t}, ${shown} for ${t} m${off}`, shown };
   }
   if (known && !inRange(v, range)) return { error: `${shown} is outside ${where}`, shown };
   return { value: v, shown };
