@@ -264,6 +264,12 @@ def login(page, server: Server, role: str = "admin") -> None:
     page.wait_for_selector(f"[data-testid=session-user]:has-text('{name}')")
 
 
+# A deadline for each awaited event (the tests poll for it, they never sleep it out). On a
+# 2-core machine under heavy load (load average 15-20) a first page load, most of it
+# plotly.min.js, was seen to take up to 59 s; an idle run takes well under 1 s.
+PAGE_DEADLINE_MS = 90_000
+
+
 def _tab(browser, **context_args: Any) -> tuple[Any, Any]:
     context = browser.new_context(
         **{"viewport": {"width": 1366, "height": 768}, "accept_downloads": True, **context_args}
@@ -273,8 +279,8 @@ def _tab(browser, **context_args: Any) -> tuple[Any, Any]:
     pg.on("console", log.on_console)
     pg.on("pageerror", log.on_pageerror)
     pg.console_log = log
-    pg.set_default_timeout(20_000)
-    pg.default_timeout = 20_000
+    pg.set_default_timeout(PAGE_DEADLINE_MS)
+    pg.default_timeout = PAGE_DEADLINE_MS
     pg.wait_for_function = lambda *a, **k: wait_for_function_under_csp(pg, *a, **k)
     return context, pg
 
