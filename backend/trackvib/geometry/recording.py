@@ -6,6 +6,16 @@ a ``RecordingError`` naming the column (and the row where there is one), so the 
 answer a 422 whose ``loc`` is the column.
 
 The plausibility limits below are trackvib choices (assumed): EN 13848 fixes no file format.
+
+**Sign convention.** A recording is stored with a low spot (a dip) negative, as recording-car
+plots and EN 13848 show the longitudinal level (``STORED_SIGN`` = ``"down_negative"``). An
+upload says its own convention (``sign``, one of ``SIGNS``); ``parse_csv`` and
+``profile_from_arrays`` convert it once, so every ``Profile`` is in the stored convention. The
+solver takes positive = down: ``solver_level_mm`` is the one conversion a study makes.
+
+**CSV.** The delimiter (comma, semicolon or tab) is read from the header line; with a semicolon
+or tab a decimal comma is accepted (``12000,25;-1,5``). A gzip-compressed file is unpacked by
+``gunzip`` (at most ``MAX_CSV_BYTES`` once unpacked).
 """
 
 from __future__ import annotations
@@ -13,6 +23,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -34,6 +45,23 @@ MAX_LEVEL_MM = 200.0  # assumed: |level| beyond 200 mm looks like micrometres or
 MIN_LEVEL_RANGE_MM = 0.1  # assumed: a (non-zero) range under 0.1 mm looks like metres
 SPIKE_MM = 15.0  # assumed: a sample this far from the mean of its two neighbours is a spike
 MAX_SAMPLES = 2_000_000  # 500 km at 0.25 m
+# assumed: MAX_SAMPLES rows of three columns at up to 50 characters a row
+MAX_CSV_BYTES = 100_000_000
+
+# how an upload's level values are signed: value -> what it means
+SIGNS: dict[str, str] = {
+    "down_negative": "a low spot (dip) is negative, as recording-car plots and EN 13848 show "
+    "the longitudinal level",
+    "down_positive": "a low spot (dip) is positive (a downward displacement, as trackvib's "
+    "solver takes it)",
+}
+DEFAULT_SIGN = "down_negative"
+STORED_SIGN = "down_negative"  # the convention of every stored Profile
+# the factor from an upload's convention to the stored one
+_TO_STORED = {"down_negative": 1.0, "down_positive": -1.0}
+DELIMITERS = (",", ";", "\t")
+DELIMITER_NAMES = {",": "comma", ";": "semicolon", "\t": "tab"}
+DELIMITER_HELP = "separate the columns with a comma, a semicolon or a tab"
 
 
 class RecordingError(ValueError):
@@ -45,6 +73,67 @@ class RecordingError(ValueError):
         self.column = column
         self.msg = msg
         self.row = row
+
+
+class RecordingTooLargeError(RecordingError):
+    """A compressed recording that unpacks beyond ``MAX_CSV_BYTES``."""
+
+
+def check_sign(sign: str) -> float:
+    """The factor from ``sign``'s convention to the stored one; RecordingError naming
+    ``sign`` for an unknown value."""
+    try:
+        return _TO_STORED[sign]
+    except (KeyError, TypeError):
+        raise RecordingError(
+            "sign", f"unknown sign {sign!r}: one of {', '.join(map(repr, SIGNS))}"
+        ) from None
+
+
+def solver_level_mm(level_mm: np.ndarray) -> np.ndarray:
+    """A stored level (mm, ``STORED_SIGN``: a dip negative) in the solver's convention
+    (mm, positive = down)."""
+    return -np.asarray(level_mm, dtype=float)
+
+
+def gunzip(data: bytes, max_bytes: int = MAX_CSV_BYTES) -> bytes:
+    """The content of gzip ``data`` (one or more members); RecordingError if it is not gzip,
+    RecordingTooLargeError if it unpacks beyond ``max_bytes``."""
+    out = bytearray()
+    rest = data
+    while rest:
+        d = zlib.decompressobj(wbits=16 + zlib.MAX_WBITS)
+        try:
+            out += d.decompress(rest, max_bytes + 1 - len(out))
+        except zlib.error as err:
+            raise RecordingError(None, f"not a readable gzip file: {err}") from None
+        if len(out) > max_bytes or d.unconsumed_tail:
+            raise RecordingTooLargeError(
+                None,
+                f"the gzip file decompresses to more than {max_bytes / 1e6:g} MB, the most a "
+                "recording may hold: split the recording",
+            )
+        if not d.eof:
+            raise RecordingError(None, "the gzip file is truncated")
+        rest = d.unused_data
+    return bytes(out)
+
+
+def _delimiter(line: str) -> str:
+    """The delimiter of the header line: the one of DELIMITERS it holds."""
+    found = [d for d in DELIMITERS if d in line]
+    if not found:
+        raise RecordingError(
+            None,
+            f"no delimiter found in the header line {line.strip()[:80]!r}: {DELIMITER_HELP}",
+        )
+    if len(found) > 1:
+        names = " and ".join(DELIMITER_NAMES[d] for d in found)
+        raise RecordingError(
+            None,
+            f"the header line mixes delimiters ({names}): {DELIMITER_HELP}, one for the whole file",
+        )
+    return found[0]
 
 
 @dataclass(frozen=True)
@@ -68,14 +157,24 @@ class Profile:
         return [c for c in COLUMNS if getattr(self, c) is not None]
 
 
-def parse_csv(text: str, max_gap_m: float = MAX_GAP_M) -> Profile:
+def parse_csv(text: str, max_gap_m: float = MAX_GAP_M, sign: str = DEFAULT_SIGN) -> Profile:
     """A recording from CSV text with a header line naming the columns (any order; other
-    columns are refused so a misspelt one is not silently dropped)."""
-    reader = csv.reader(io.StringIO(text.lstrip("\ufeff")))
-    try:
-        header = [h.strip() for h in next(reader)]
-    except StopIteration:
-        raise RecordingError(CHAINAGE, "the file is empty (expected a header line)") from None
+    columns are refused so a misspelt one is not silently dropped). The delimiter (comma,
+    semicolon or tab) is the header line's; with a semicolon or tab a decimal comma is read
+    too. ``sign``: the convention of the file's levels (one of SIGNS)."""
+    factor = check_sign(sign)
+    text = text.lstrip("\ufeff")
+    first = next((ln for ln in io.StringIO(text) if ln.strip()), None)
+    if first is None:
+        raise RecordingError(CHAINAGE, "the file is empty (expected a header line)")
+    delim = _delimiter(first)
+    decimal_comma = delim != ","
+    reader = csv.reader(io.StringIO(text), delimiter=delim)
+    header: list[str] = []
+    for row in reader:
+        if row and any(c.strip() for c in row):
+            header = [h.strip() for h in row]
+            break
     unknown = [h for h in header if h not in COLUMNS]
     if unknown:
         raise RecordingError(
@@ -87,26 +186,56 @@ def parse_csv(text: str, max_gap_m: float = MAX_GAP_M) -> Profile:
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
         raise RecordingError(dup, f"column {dup!r} appears twice in the header line")
-    cols: dict[str, list[float]] = {h: [] for h in header}
-    for line_no, row in enumerate(reader, start=2):
-        if not row or all(not c.strip() for c in row):
-            continue
-        if len(row) != len(header):
-            raise RecordingError(
-                header[min(len(row), len(header) - 1)],
-                f"line {line_no} has {len(row)} values, the header {len(header)}",
-                line_no - 2,
-            )
-        for h, cell in zip(header, row, strict=True):
-            try:
-                cols[h].append(float(cell))
-            except ValueError:
+    width = len(header)
+    rows: list[list[str]] = []
+    line_of: list[int] = []  # the file line of each row (for the messages)
+    for row in reader:
+        if len(row) != width or not row[0].strip():
+            if not row or all(not c.strip() for c in row):
+                continue
+            if len(row) != width:
+                hint = ""
+                if delim == "," and len(row) > width:
+                    hint = (
+                        ": a decimal comma needs a semicolon or tab delimiter "
+                        "(e.g. 12000,25;-1,5), or write the decimals with a point"
+                    )
                 raise RecordingError(
-                    h, f"line {line_no}: {cell.strip()!r} is not a number", line_no - 2
-                ) from None
+                    header[min(len(row), width - 1)],
+                    f"line {reader.line_num} has {len(row)} values, the header {width}{hint}",
+                    len(rows),
+                )
+        rows.append(row)
+        line_of.append(reader.line_num)
+    cells_of = list(zip(*rows, strict=True)) if rows else [() for _ in header]
+    cols: dict[str, list[float]] = {}
+    for h, cells in zip(header, cells_of, strict=True):
+        try:
+            cols[h] = (
+                [float(c.replace(",", ".")) for c in cells]
+                if decimal_comma
+                else list(map(float, cells))
+            )
+        except ValueError:
+            i = next(i for i, c in enumerate(cells) if not _is_number(c, decimal_comma))
+            raise RecordingError(
+                h, f"line {line_of[i]}: {cells[i].strip()!r} is not a number", i
+            ) from None
+    right = cols.get(LEVEL_RIGHT)
     return profile_from_arrays(
-        cols[CHAINAGE], cols[LEVEL], cols.get(LEVEL_RIGHT), max_gap_m=max_gap_m
+        cols[CHAINAGE],
+        [factor * v for v in cols[LEVEL]],
+        None if right is None else [factor * v for v in right],
+        max_gap_m=max_gap_m,
     )
+
+
+def _is_number(cell: str, decimal_comma: bool) -> bool:
+    try:
+        float(cell.replace(",", ".") if decimal_comma else cell)
+    except ValueError:
+        return False
+    return True
 
 
 def _array(column: str, values: Sequence[float]) -> np.ndarray:
@@ -198,14 +327,17 @@ def profile_from_arrays(
     longitudinal_level_right_mm: Sequence[float] | None = None,
     *,
     max_gap_m: float = MAX_GAP_M,
+    sign: str = DEFAULT_SIGN,
 ) -> Profile:
-    """A validated ``Profile`` from the column values; ``RecordingError`` naming the column."""
+    """A validated ``Profile`` (in ``STORED_SIGN``) from the column values, whose levels are
+    signed as ``sign`` says (one of SIGNS); ``RecordingError`` naming the column."""
     if not (max_gap_m > 0 and math.isfinite(max_gap_m)):
         raise ValueError("max_gap_m must be a positive number")
+    factor = check_sign(sign)
     x = _array(CHAINAGE, chainage_m)
-    levels = {LEVEL: _array(LEVEL, longitudinal_level_mm)}
+    levels = {LEVEL: factor * _array(LEVEL, longitudinal_level_mm)}
     if longitudinal_level_right_mm is not None:
-        levels[LEVEL_RIGHT] = _array(LEVEL_RIGHT, longitudinal_level_right_mm)
+        levels[LEVEL_RIGHT] = factor * _array(LEVEL_RIGHT, longitudinal_level_right_mm)
     for col, y in levels.items():
         if y.size != x.size:
             raise RecordingError(col, f"{y.size} values, but {CHAINAGE} has {x.size}")

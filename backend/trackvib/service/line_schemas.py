@@ -3,11 +3,19 @@
 from __future__ import annotations
 
 from datetime import date, datetime
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from trackvib.geometry.recording import DEFAULT_SIGN, SIGNS, STORED_SIGN
 from trackvib.service.schemas import AlertLevel
+
+RecordingSign = Literal[tuple(SIGNS)]  # type: ignore[valid-type]  # defined in geometry
+SIGN_DESCRIPTION = (
+    "How the levels are signed: 'down_negative' (default: a dip is negative, as recording-car "
+    "plots and EN 13848 show it) or 'down_positive' (a dip is positive). The recording is "
+    f"stored in {STORED_SIGN!r}."
+)
 
 ID_PATTERN = r"^[A-Za-z0-9_.:\-]+$"  # as the solver's section ids
 LINE_EXAMPLE: dict[str, Any] = {
@@ -118,6 +126,7 @@ class RecordingIn(BaseModel):
     chainage_m: list[float] = Field(..., description="m, strictly increasing")
     longitudinal_level_mm: list[float] = Field(..., description="mm")
     longitudinal_level_right_mm: list[float] | None = Field(None, description="mm")
+    sign: RecordingSign = Field(DEFAULT_SIGN, description=SIGN_DESCRIPTION)
     limit_set: str | None = Field(
         None, max_length=100, description="Limit set for the quality (default: the default)"
     )
@@ -174,6 +183,10 @@ class RecordingOut(BaseModel):
     samples: int
     sample_interval_m: float
     columns: list[str]
+    sign: RecordingSign = Field(
+        DEFAULT_SIGN,
+        description=f"The convention the upload declared; the profile is stored in {STORED_SIGN!r}",
+    )
     created_at: datetime
     created_by: str | None
     quality: QualityOut
@@ -181,6 +194,9 @@ class RecordingOut(BaseModel):
 
 class ProfileOut(BaseModel):
     model_config = ConfigDict(extra="allow")
+    sign: RecordingSign = Field(
+        STORED_SIGN, description="The convention of the levels: a dip is negative"
+    )
     chainage_m: list[float]
     longitudinal_level_mm: list[float]
     d1_mm: list[float] = Field(..., description="D1-filtered longitudinal level, mm")

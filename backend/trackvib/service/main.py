@@ -64,16 +64,24 @@ BODYLESS_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 
 
 class BodySizeLimit:
-    """Pure ASGI middleware: request bodies above ``max_bytes`` get 413 before any parsing."""
+    """Pure ASGI middleware: request bodies above ``max_bytes`` get 413 before any parsing.
+    ``routes``: routes with their own limit, ``(method, path regex, max_bytes, 413 text)``
+    (the recording upload's, ``routes/recordings.body_limit``)."""
 
-    def __init__(self, app, max_bytes: int) -> None:
+    def __init__(self, app, max_bytes: int, routes: tuple = ()) -> None:
         self.app = app
         self.max_bytes = max_bytes
+        self.routes = routes
 
     async def __call__(self, scope, receive, send) -> None:
         if scope["type"] != "http" or scope["method"] in BODYLESS_METHODS:
             await self.app(scope, receive, send)
             return
+        max_bytes, too_large = self.max_bytes, self._too_large()
+        for method, path, limit, msg in self.routes:
+            if scope["method"] == method and path.match(scope.get("path", "")):
+                max_bytes, too_large = limit, msg
+                break
         headers = dict(scope.get("headers") or [])
         length = headers.get(b"content-length")
         if length is not None:
@@ -82,8 +90,8 @@ class BodySizeLimit:
             except ValueError:
                 await self._reply(send, 400, "invalid Content-Length header", "bad_header")
                 return
-            if n > self.max_bytes:
-                await self._reply(send, 413, self._too_large(), "body_too_large")
+            if n > max_bytes:
+                await self._reply(send, 413, too_large, "body_too_large")
                 return
         body = bytearray()
         more = True
@@ -93,8 +101,8 @@ class BodySizeLimit:
                 return
             body.extend(message.get("body", b""))
             more = message.get("more_body", False)
-            if len(body) > self.max_bytes:
-                await self._reply(send, 413, self._too_large(), "body_too_large")
+            if len(body) > max_bytes:
+                await self._reply(send, 413, too_large, "body_too_large")
                 return
         replayed = False
 
@@ -291,7 +299,11 @@ def create_app(settings: Settings | None = None, queue: JobQueue | None = None) 
         # only /static: a catch-all mount at "/" would answer unknown API paths and methods
         app.mount("/static", StaticFiles(directory=frontend), name="static")
 
-    app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(
+        BodySizeLimit,
+        max_bytes=settings.max_body_bytes,
+        routes=(recordings.body_limit(settings, API_PREFIX),),
+    )
     install_security(app, settings)  # trusted hosts, cross-site refusal, CSP: outermost, last
     return app
 

@@ -386,6 +386,11 @@ class RecordingRow(Base):
     samples: Mapped[int] = mapped_column(Integer)
     sample_interval_m: Mapped[float] = mapped_column(Float)
     columns: Mapped[list[Any]] = mapped_column(JSON)
+    # the sign convention the upload declared (geometry.recording.SIGNS); the stored profile is
+    # always in geometry.recording.STORED_SIGN (migration 0011)
+    sign: Mapped[str] = mapped_column(
+        String(16), default="down_negative", server_default="down_negative"
+    )
     quality: Mapped[dict[str, Any]] = mapped_column(JSON)
     created_by: Mapped[str | None] = mapped_column(String(100))
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow)

@@ -73,7 +73,17 @@ class Settings(BaseSettings):
         "decimated further to fit.",
     )
     max_body_bytes: int = Field(
-        2_000_000, ge=1024, description="Largest accepted request body (413 above)."
+        2_000_000,
+        ge=1024,
+        description="Largest accepted request body (413 above), on every route but the "
+        "recording upload.",
+    )
+    max_recording_body_bytes: int = Field(
+        16_000_000,
+        ge=1024,
+        description="Largest recording upload body (POST /lines/{id}/recordings), as sent: "
+        "16 MB holds about 250 km of CSV at 0.25 m (assumed); a gzip-compressed CSV holds "
+        "about three times more (413 above).",
     )
     cancel_grace_s: float = Field(
         1.0, ge=0, description="After a cancel, a worker that has not stopped is killed."

@@ -76,7 +76,9 @@ def recording(session: Session, recording_id: int, line_id: str) -> RecordingInp
 
 
 def recording_profile(session: Session, recording_id: int) -> tuple[np.ndarray, np.ndarray]:
-    """(chainage_m, longitudinal level in mm) of a stored recording."""
+    """(chainage_m, longitudinal level in mm, positive = down: the solver's convention) of a
+    stored recording (stored with a dip negative: the one conversion, here)."""
+    from trackvib.geometry.recording import solver_level_mm
     from trackvib.service import recordings
 
     profile = recordings.get_profile(session, recording_id)
@@ -89,7 +91,7 @@ def recording_profile(session: Session, recording_id: int) -> tuple[np.ndarray, 
         )
     return (
         np.asarray(profile.chainage_m, dtype=float),
-        np.asarray(profile.longitudinal_level_mm, dtype=float),
+        solver_level_mm(profile.longitudinal_level_mm),
     )
 
 

@@ -3,6 +3,7 @@ The EN 13848 quality is computed on upload with the line's current version and a
 
 from __future__ import annotations
 
+import re
 from typing import Annotated, Any
 
 from fastapi import APIRouter, HTTPException, Path, Request
@@ -11,12 +12,14 @@ from pydantic import ValidationError
 from starlette.datastructures import UploadFile
 
 from trackvib.geometry import RecordingError, parse_csv, profile_from_arrays
+from trackvib.geometry import recording as fmt
 from trackvib.service import audit, crud, lines, recordings
 from trackvib.service.api.deps import (
     AS_VIEWER,
     MAX_INT,
     EngineerDep,
     SessionDep,
+    SettingsDep,
     error,
     not_found,
 )
@@ -28,7 +31,7 @@ from trackvib.service.schemas import ErrorOut
 router = APIRouter(tags=["recordings"], dependencies=AS_VIEWER)
 RecordingId = Annotated[int, Path(ge=1, le=MAX_INT)]
 ERRORS = {404: {"model": ErrorOut}, 409: {"model": ErrorOut}, 422: {"model": ErrorOut}}
-UPLOAD_ERRORS = {**ERRORS, 415: {"model": ErrorOut}}
+UPLOAD_ERRORS = {**ERRORS, 413: {"model": ErrorOut}, 415: {"model": ErrorOut}}
 CSV_FORM = {
     "type": "object",
     "required": ["file"],
@@ -36,14 +39,39 @@ CSV_FORM = {
         "file": {
             "type": "string",
             "format": "binary",
-            "description": "CSV, a header line then chainage_m,longitudinal_level_mm"
-            "[,longitudinal_level_right_mm]",
+            "description": "CSV (or the CSV gzip-compressed, .csv.gz), a header line then "
+            "chainage_m,longitudinal_level_mm[,longitudinal_level_right_mm]; delimiter comma, "
+            "semicolon or tab; with a semicolon or tab a decimal comma is read too",
         },
         "name": {"type": "string", "maxLength": 200, "description": "default: the file name"},
         "recorded_on": {"type": "string", "format": "date"},
+        "sign": {
+            "type": "string",
+            "enum": list(fmt.SIGNS),
+            "default": fmt.DEFAULT_SIGN,
+            "description": "how the levels are signed (the profile is stored in "
+            f"{fmt.STORED_SIGN!r})",
+        },
         "limit_set": {"type": "string", "maxLength": 100},
     },
 }
+FORM_FIELDS = ("name", "recorded_on", "sign", "limit_set")
+GZIP_MAGIC = b"\x1f\x8b"
+UPLOAD_PATH = r"/lines/[^/]+/recordings/?"
+
+
+def body_limit(settings, prefix: str) -> tuple[str, re.Pattern[str], int, str]:
+    """The recording upload's own body limit, for main.BodySizeLimit: (method, path regex,
+    max bytes, the 413 text telling the limit and what to do)."""
+    n = settings.max_recording_body_bytes
+    msg = (
+        f"recording upload larger than {n / 1e6:g} MB (TRACKVIB_MAX_RECORDING_BODY_BYTES): "
+        "gzip the CSV and upload the .csv.gz (a recording's CSV packs to about a third), "
+        "or split the recording"
+    )
+    return "POST", re.compile(f"^{re.escape(prefix)}{UPLOAD_PATH}$"), n, msg
+
+
 UPLOAD_BODY = {
     "requestBody": {
         "required": True,
@@ -76,6 +104,44 @@ def _column_error(line_id: str, err: RecordingError, csv_rows: bool) -> HTTPExce
     )
 
 
+def _unpacked(line_id: str, data: bytes, where: list[str]) -> bytes:
+    """``data`` gunzipped (413 beyond geometry.recording.MAX_CSV_BYTES, 422 if unreadable)."""
+    try:
+        return fmt.gunzip(data)
+    except fmt.RecordingTooLargeError as err:
+        raise error(
+            413, f"recording for line {line_id!r}: {err.msg}", where, "body_too_large"
+        ) from None
+    except RecordingError as err:
+        raise error(422, f"recording for line {line_id!r}: {err.msg}", where) from None
+
+
+async def _decoded(line_id: str, request: Request) -> Request:
+    """The request with its body decoded by its Content-Encoding (none or gzip; 415 else)."""
+    enc = request.headers.get("content-encoding", "").strip().lower()
+    if enc in ("", "identity"):
+        return request
+    if enc != "gzip":
+        raise error(
+            415,
+            f"Content-Encoding {enc!r} is not read: send the body as it is or gzip-compressed "
+            "(Content-Encoding: gzip)",
+            ["header", "content-encoding"],
+            "unsupported_media_type",
+        )
+    body = _unpacked(line_id, await request.body(), ["body"])
+    sent = False
+
+    async def receive() -> dict[str, Any]:
+        nonlocal sent
+        if sent:
+            return {"type": "http.disconnect"}
+        sent = True
+        return {"type": "http.request", "body": body, "more_body": False}
+
+    return Request(request.scope, receive)
+
+
 def _from_json(line_id: str, raw: bytes) -> tuple[RecordingIn, Any]:
     try:
         body = RecordingIn.model_validate_json(raw)  # strict, JSON rules (dates as text)
@@ -94,7 +160,10 @@ def _from_json(line_id: str, raw: bytes) -> tuple[RecordingIn, Any]:
         raise _unprocessable(items) from None
     try:
         profile = profile_from_arrays(
-            body.chainage_m, body.longitudinal_level_mm, body.longitudinal_level_right_mm
+            body.chainage_m,
+            body.longitudinal_level_mm,
+            body.longitudinal_level_right_mm,
+            sign=body.sign,
         )
     except RecordingError as err:
         raise _column_error(line_id, err, csv_rows=False) from None
@@ -114,17 +183,9 @@ async def _from_form(line_id: str, request: Request) -> tuple[RecordingIn, Any]:
             ["body", "file"],
             "missing",
         )
-    try:
-        text = (await upload.read()).decode("utf-8")
-    except UnicodeDecodeError:
-        raise error(
-            422, f"recording for line {line_id!r}: the file is not UTF-8 text", ["body", "file"]
-        ) from None
-    try:
-        profile = parse_csv(text)
-    except RecordingError as err:
-        raise _column_error(line_id, err, csv_rows=True) from None
-    fields = {k: form.get(k) for k in ("name", "recorded_on", "limit_set")}
+    fields = {k: form.get(k) for k in FORM_FIELDS}
+    if not all(isinstance(v, str | None) for v in fields.values()):
+        raise error(422, f"{', '.join(FORM_FIELDS)} are text fields", ["body"])
     meta: dict[str, Any] = {
         "name": fields["name"] or upload.filename or "recording",
         "recorded_on": fields["recorded_on"] or None,
@@ -132,8 +193,8 @@ async def _from_form(line_id: str, request: Request) -> tuple[RecordingIn, Any]:
         "chainage_m": [],
         "longitudinal_level_mm": [],
     }
-    if not all(isinstance(v, str | None) for v in fields.values()):
-        raise error(422, "name, recorded_on and limit_set are text fields", ["body"])
+    if fields["sign"]:
+        meta["sign"] = fields["sign"]
     try:
         body = RecordingIn.model_validate(meta, strict=False)  # form fields are all text
     except ValidationError as err:
@@ -147,6 +208,19 @@ async def _from_form(line_id: str, request: Request) -> tuple[RecordingIn, Any]:
                 for e in err.errors()
             ]
         ) from None
+    data = await upload.read()
+    if data[:2] == GZIP_MAGIC:  # a .csv.gz (found by its content, whatever its name)
+        data = _unpacked(line_id, data, ["body", "file"])
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise error(
+            422, f"recording for line {line_id!r}: the file is not UTF-8 text", ["body", "file"]
+        ) from None
+    try:
+        profile = await run_in_threadpool(parse_csv, text, sign=body.sign)
+    except RecordingError as err:
+        raise _column_error(line_id, err, csv_rows=True) from None
     return body, profile
 
 
@@ -177,6 +251,7 @@ def _store(session, line_id: str, body: RecordingIn, profile, user: str) -> Reco
         samples=profile.samples,
         sample_interval_m=profile.sample_interval_m,
         columns=profile.columns,
+        sign=body.sign,
         quality=quality,
         created_by=user,
     )
@@ -209,6 +284,7 @@ async def create_recording(
     line_id: LineId, request: Request, session: SessionDep, principal: EngineerDep
 ) -> RecordingOut:
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    request = await _decoded(line_id, request)
     if ctype == "multipart/form-data":
         body, profile = await _from_form(line_id, request)
     elif ctype == "application/json":
@@ -221,6 +297,29 @@ async def create_recording(
             "unsupported_media_type",
         )
     return await run_in_threadpool(_store, session, line_id, body, profile, principal.name)
+
+
+@router.get(
+    "/recording-format",
+    summary="What a recording upload takes: columns, delimiters, decimal sign, sign "
+    "conventions, size limits (the upload form states them)",
+)
+def recording_format(settings: SettingsDep) -> dict[str, Any]:
+    return {
+        "columns": list(fmt.COLUMNS),
+        "required": list(fmt.REQUIRED),
+        "delimiters": list(fmt.DELIMITERS),
+        "decimal": "a point; with a semicolon or tab delimiter a comma too (12000,25;-1,5)",
+        "signs": [
+            {"value": k, "description": v, "default": k == fmt.DEFAULT_SIGN}
+            for k, v in fmt.SIGNS.items()
+        ],
+        "default_sign": fmt.DEFAULT_SIGN,
+        "stored_sign": fmt.STORED_SIGN,
+        "max_upload_bytes": settings.max_recording_body_bytes,
+        "max_csv_bytes": fmt.MAX_CSV_BYTES,
+        "gzip": True,
+    }
 
 
 @router.get(
@@ -270,6 +369,7 @@ def get_recording_profile(recording_id: RecordingId, session: SessionDep) -> dic
 
     x = profile.chainage_m
     out: dict[str, Any] = {
+        "sign": fmt.STORED_SIGN,
         "chainage_m": mm(x),
         "longitudinal_level_mm": mm(profile.longitudinal_level_mm),
         "d1_mm": mm(d1_filter(x, profile.longitudinal_level_mm / 1000.0) * 1000.0),
