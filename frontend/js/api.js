@@ -161,6 +161,7 @@ export const api = {
   recording: (rid) => request('GET', `/recordings/${enc(rid)}`),
   profile: (rid) => request('GET', `/recordings/${enc(rid)}/profile`),
   deleteRecording: (rid) => request('DELETE', `/recordings/${enc(rid)}`),
+  recordingFormat: () => request('GET', '/recording-format'),
   uploadRecording: (lineId, file, fields, onProgress) => upload(`/lines/${enc(lineId)}/recordings`, file, fields, onProgress),
   sectionHistory: (lineId, sid) => request('GET', `/lines/${enc(lineId)}/sections/${enc(sid)}/history`),
   // line studies

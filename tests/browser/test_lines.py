@@ -349,3 +349,47 @@ def test_lines_pages_fit_a_phone(browser, server, artifacts):
         page.screenshot(path="/tmp/shots/lines-phone.png", full_page=True)
     finally:
         context.close()
+
+
+def test_upload_form_states_the_format_and_uploads_with_the_sign_chosen(page, server, tmp_path):
+    """The form states the delimiter, decimal sign, sign convention and size limit the service
+    serves; a semicolon file with decimal commas and its dip positive, uploaded with the sign
+    select at down_positive, is stored with the dip negative and labelled "(dip)"."""
+    ensure_line(server, "BL7")
+    fmt = server.api.get("/recording-format").json()
+    page.goto(server.url + "/#/lines?line=BL7")
+    note = page.locator("[data-testid=rec-format]", has_text="Delimiter")
+    note.wait_for()
+    text = note.inner_text()
+    assert "Delimiter: comma, semicolon or tab." in text, text
+    assert f"Decimal sign: {fmt['decimal']}." in text, text
+    stored = next(s for s in fmt["signs"] if s["value"] == fmt["stored_sign"])
+    assert f"stored {fmt['stored_sign']}: {stored['description']}" in text, text
+    assert f"Largest upload: {fmt['max_upload_bytes'] / 1e6:g} MB" in text and "gzip" in text
+    sel = "select[data-testid=rec-sign]"
+    options = page.eval_on_selector_all(f"{sel} option", "os => os.map(o => o.value)")
+    assert options == [s["value"] for s in fmt["signs"]] == ["down_negative", "down_positive"]
+    assert page.input_value(sel) == fmt["default_sign"] == "down_negative"
+
+    x, z = recording_samples()
+    rows = [f"{a:.3f};{-b:.4f}".replace(".", ",") for a, b in zip(x, z, strict=True)]
+    path = tmp_path / "dip-positive.csv"
+    path.write_text("chainage_m;longitudinal_level_mm\n" + "\n".join(rows) + "\n")
+    page.fill("input[data-testid=rec-name]", "dip positive run")
+    page.select_option(sel, "down_positive")
+    page.set_input_files("[data-testid=rec-file]", str(path))
+    page.click("[data-testid=rec-upload]")
+    page.wait_for_selector("[data-testid=quality-table] [data-testid=quality-row-0]")
+    (rec,) = server.api.get("/lines/BL7/recordings").json()["items"]
+    assert rec["sign"] == "down_positive" and rec["samples"] == len(x)
+    prof = server.api.get(f"/recordings/{rec['id']}/profile").json()
+    stored_z = prof["longitudinal_level_mm"]
+    assert max(abs(a - round(b, 4)) for a, b in zip(stored_z, z, strict=True)) < 1e-9
+    i = min(range(len(stored_z)), key=stored_z.__getitem__)
+    assert abs(prof["chainage_m"][i] - 800.0) < 0.5 and stored_z[i] < -13.0  # the dip, negative
+    defects = rec["quality"]["isolated_defects"]
+    (j,) = [k for k, d in enumerate(defects) if abs(d["chainage_m"] - 800) < 3]
+    assert defects[j]["signed_mm"] < 0, defects
+    assert page.inner_text(f"[data-testid=defect-{j}] td:nth-child(3)").endswith("(dip)")
+    page.locator("[data-testid=recording-upload]").scroll_into_view_if_needed()
+    page.screenshot(path="/tmp/shots/lines-upload-sign.png", full_page=True)

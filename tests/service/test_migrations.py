@@ -194,6 +194,34 @@ def test_0008_lines_down_and_up_and_an_old_default_set_gains_the_geometry_quanti
     assert _tables(db) >= LINES
 
 
+def test_0011_an_earlier_recording_is_taken_as_down_negative(tmp_path):
+    """Recordings uploaded before the sign field were stored as given, i.e. with a dip
+    negative: 0011 gives them sign 'down_negative'; its downgrade drops the column only."""
+    db = tmp_path / "old10.db"
+    alembic = [sys.executable, "-m", "alembic"]
+    _run([*alembic, "upgrade", "0010_forecasts"], db)
+    assert "sign" not in _columns(db, "recordings")
+    with sqlite3.connect(db) as con:
+        con.execute(
+            "INSERT INTO lines (id, name, description, version, created_at, updated_at) "
+            "VALUES ('L', 'l', '', 1, '2026-01-01 00:00:00', '2026-01-01 00:00:00')"
+        )
+        con.execute(
+            "INSERT INTO recordings (line_id, line_version, name, from_m, to_m, samples, "
+            "sample_interval_m, columns, quality, created_at) VALUES ('L', 1, 'old', 0, 100, "
+            "401, 0.25, '[]', '{}', '2026-01-01 00:00:00')"
+        )
+    _run([*alembic, "upgrade", "0011_recording_sign"], db)
+    with sqlite3.connect(db) as con:
+        assert con.execute("SELECT name, sign FROM recordings").fetchall() == [
+            ("old", "down_negative")
+        ]
+    _run([*alembic, "downgrade", "0010_forecasts"], db)
+    assert "sign" not in _columns(db, "recordings")
+    with sqlite3.connect(db) as con:
+        assert con.execute("SELECT name FROM recordings").fetchall() == [("old",)]
+
+
 # ---- every revision, on SQLite and PostgreSQL ---------------------------------------------
 
 

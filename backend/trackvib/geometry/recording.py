@@ -55,6 +55,10 @@ SIGNS: dict[str, str] = {
     "down_positive": "a low spot (dip) is positive (a downward displacement, as trackvib's "
     "solver takes it)",
 }
+SIGN_LABELS: dict[str, str] = {  # short, for the upload form's select
+    "down_negative": "dip negative (recording-car plots, EN 13848)",
+    "down_positive": "dip positive (a downward displacement)",
+}
 DEFAULT_SIGN = "down_negative"
 STORED_SIGN = "down_negative"  # the convention of every stored Profile
 # the factor from an upload's convention to the stored one

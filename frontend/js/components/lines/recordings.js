@@ -1,6 +1,8 @@
 // A line's recordings: the list (chosen one highlighted), the upload of a recording-car CSV
-// (chainage_m, longitudinal_level_mm[, longitudinal_level_right_mm]) with a name and date and a
-// progress bar while it uploads; a 422 shows next to the field or column it names.
+// (chainage_m, longitudinal_level_mm[, longitudinal_level_right_mm]) with a name, date and the
+// sign convention of its levels, and a progress bar while it uploads; a 422 shows next to the
+// field or column it names. The format it states (delimiters, decimal sign, sign conventions,
+// size limit) is the service's, GET /recording-format.
 import { api } from '../../api.js';
 import { el, field, fmt, fmtTime, levelBadge, progressBar, updateProgressBar, toast } from '../../ui.js';
 import { formatRange } from '../../state/chainage.js';
@@ -27,20 +29,28 @@ export function uploadForm(lineId, onUploaded, limitSets = []) {
   const nameF = field({ label: 'Name', testid: 'rec-name', placeholder: 'spring run, EM 130' });
   const dateF = field({ label: 'Recorded on', type: 'date', testid: 'rec-date', value: new Date().toISOString().slice(0, 10) });
   const setF = field({ type: 'select', label: 'Limit set (geometry levels)', testid: 'rec-limit-set', options: [['', 'the default set'], ...limitSets.map((n) => [n, n])] });
-  const fileIn = el('input', { type: 'file', accept: '.csv,text/csv', 'data-testid': 'rec-file', id: 'rec-file' });
-  const fileF = el('div.field', el('label', { for: 'rec-file' }, 'CSV file (chainage_m, longitudinal_level_mm[, longitudinal_level_right_mm])'), fileIn);
-  const msgs = { name: el('div.field-error.hidden'), recorded_on: el('div.field-error.hidden'), limit_set: el('div.field-error.hidden'), file: el('div.field-error.hidden', { 'data-testid': 'rec-file-error' }) };
+  const signF = field({ type: 'select', label: 'Sign of the levels in the file', testid: 'rec-sign', options: [] });
+  const fileIn = el('input', { type: 'file', accept: '.csv,.gz,text/csv,application/gzip', 'data-testid': 'rec-file', id: 'rec-file' });
+  const fileF = el('div.field', el('label', { for: 'rec-file' }, 'CSV file (chainage_m, longitudinal_level_mm[, longitudinal_level_right_mm]), or the CSV gzipped (.csv.gz)'), fileIn);
+  const note = el('div.hint', { 'data-testid': 'rec-format' }, 'Loading the file format…');
+  const msgs = { name: el('div.field-error.hidden'), recorded_on: el('div.field-error.hidden'), sign: el('div.field-error.hidden'), limit_set: el('div.field-error.hidden'), file: el('div.field-error.hidden', { 'data-testid': 'rec-file-error' }) };
   nameF.appendChild(msgs.name);
   dateF.appendChild(msgs.recorded_on);
+  signF.appendChild(msgs.sign);
   setF.appendChild(msgs.limit_set);
   fileF.appendChild(msgs.file);
+  api.recordingFormat().then((f) => {
+    for (const s of f.signs) signF.input.appendChild(el('option', { value: s.value }, `${s.label}${s.default ? ' — default' : ''}`));
+    signF.input.value = f.default_sign;
+    note.replaceChildren(...formatLines(f).map((t) => el('div', t)));
+  }).catch((err) => { note.textContent = `The file format could not be loaded (${err.message}); the service's defaults apply.`; });
   const prog = progressBar(0, 'running', 'upload-progress');
   prog.setAttribute('aria-label', 'Upload progress');
   const progBox = el('div.hidden', { style: { marginTop: '6px' } }, prog);
   const submit = el('button.primary', { type: 'submit', 'data-testid': 'rec-upload' }, 'Upload');
   const show = (where, text) => { msgs[where].textContent = text; msgs[where].classList.toggle('hidden', !text); };
   const form = el('form.upload-form', { 'data-testid': 'recording-upload', novalidate: true },
-    el('div.fields', nameF, dateF, setF, fileF), el('div.row', { style: { marginTop: '8px' } }, submit), progBox);
+    note, el('div.fields', nameF, dateF, signF, setF, fileF), el('div.row', { style: { marginTop: '8px' } }, submit), progBox);
   form.addEventListener('submit', async (e) => {
     e.preventDefault();
     Object.keys(msgs).forEach((k) => show(k, ''));
@@ -51,12 +61,14 @@ export function uploadForm(lineId, onUploaded, limitSets = []) {
     progBox.classList.remove('hidden');
     updateProgressBar(prog, 0, 'running');
     try {
-      const rec = await api.uploadRecording(lineId, file, { name: nameF.input.value.trim(), recorded_on: dateF.input.value, limit_set: setF.input.value }, (f) => updateProgressBar(prog, f, f >= 1 ? 'succeeded' : 'running'));
+      const rec = await api.uploadRecording(lineId, file, { name: nameF.input.value.trim(), recorded_on: dateF.input.value, sign: signF.input.value, limit_set: setF.input.value }, (f) => updateProgressBar(prog, f, f >= 1 ? 'succeeded' : 'running'));
       updateProgressBar(prog, 1, 'succeeded');
       toast(`Recording ${rec.id} uploaded: ${rec.samples} samples`);
       const day = dateF.input.value;
+      const sign = signF.input.value;
       form.reset();
       dateF.input.value = day;
+      signF.input.value = sign;
       onUploaded(rec);
     } catch (err) {
       updateProgressBar(prog, 1, 'failed');
@@ -64,12 +76,24 @@ export function uploadForm(lineId, onUploaded, limitSets = []) {
       if (!fe.length) show('file', err.message);
       for (const x of fe) {
         const k = errorKey(x.loc);
-        const where = ['name', 'recorded_on', 'limit_set'].includes(k) ? k : 'file';
+        const where = ['name', 'recorded_on', 'sign', 'limit_set'].includes(k) ? k : 'file';
         show(where, [msgs[where].textContent, `${where === 'file' && k && k !== 'file' ? `${k}: ` : ''}${String(x.msg || '').replace(/^Value error, /, '')}`].filter(Boolean).join('; '));
       }
     } finally { submit.disabled = false; }
   });
   return form;
+}
+
+/** What the upload takes, in words, from GET /recording-format: one line each for the
+ * columns, the delimiter and decimal sign, the sign convention and the size limit. */
+function formatLines(f) {
+  const stored = f.signs.find((s) => s.value === f.stored_sign);
+  return [
+    `Columns: ${f.required.join(', ')}${f.columns.length > f.required.length ? `[, ${f.columns.filter((c) => !f.required.includes(c)).join(', ')}]` : ''}, a header line first.`,
+    `Delimiter: ${f.delimiter_names.join(', ').replace(/, ([^,]*)$/, ' or $1')}. Decimal sign: ${f.decimal}.`,
+    `Sign convention: recordings are stored ${f.stored_sign}${stored ? `: ${stored.description}` : ''}. Choose below how the file's levels are signed.`,
+    `Largest upload: ${Number((f.max_upload_bytes / 1e6).toPrecision(3))} MB${f.gzip ? '; gzip a larger CSV and upload the .csv.gz' : ''}.`,
+  ];
 }
 
 /** The recordings panel: list and upload. panel.setList(list, selected) redraws the list in

@@ -309,9 +309,15 @@ def recording_format(settings: SettingsDep) -> dict[str, Any]:
         "columns": list(fmt.COLUMNS),
         "required": list(fmt.REQUIRED),
         "delimiters": list(fmt.DELIMITERS),
+        "delimiter_names": [fmt.DELIMITER_NAMES[d] for d in fmt.DELIMITERS],
         "decimal": "a point; with a semicolon or tab delimiter a comma too (12000,25;-1,5)",
         "signs": [
-            {"value": k, "description": v, "default": k == fmt.DEFAULT_SIGN}
+            {
+                "value": k,
+                "label": fmt.SIGN_LABELS[k],
+                "description": v,
+                "default": k == fmt.DEFAULT_SIGN,
+            }
             for k, v in fmt.SIGNS.items()
         ],
         "default_sign": fmt.DEFAULT_SIGN,
