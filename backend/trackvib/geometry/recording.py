@@ -56,8 +56,8 @@ SIGNS: dict[str, str] = {
     "solver takes it)",
 }
 SIGN_LABELS: dict[str, str] = {  # short, for the upload form's select
-    "down_negative": "dip negative (recording-car plots, EN 13848)",
-    "down_positive": "dip positive (a downward displacement)",
+    "down_negative": "dip negative",
+    "down_positive": "dip positive",
 }
 DEFAULT_SIGN = "down_negative"
 STORED_SIGN = "down_negative"  # the convention of every stored Profile

@@ -40,7 +40,7 @@ export function uploadForm(lineId, onUploaded, limitSets = []) {
   setF.appendChild(msgs.limit_set);
   fileF.appendChild(msgs.file);
   api.recordingFormat().then((f) => {
-    for (const s of f.signs) signF.input.appendChild(el('option', { value: s.value }, `${s.label}${s.default ? ' — default' : ''}`));
+    for (const s of f.signs) signF.input.appendChild(el('option', { value: s.value, title: s.description }, `${s.label}${s.default ? ' (default)' : ''}`));
     signF.input.value = f.default_sign;
     note.replaceChildren(...formatLines(f).map((t) => el('div', t)));
   }).catch((err) => { note.textContent = `The file format could not be loaded (${err.message}); the service's defaults apply.`; });
