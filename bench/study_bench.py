@@ -64,6 +64,7 @@ def main() -> None:
         "TRACKVIB_WORKERS": str(args.workers),
         "TRACKVIB_LOG_LEVEL": "warning",
         "TRACKVIB_MAX_BODY_BYTES": str(20_000_000),
+        "TRACKVIB_MAX_RECORDING_BODY_BYTES": str(40_000_000),  # the recording route's own limit
         "TRACKVIB_MAX_QUEUED_JOBS": "1000",
     }
     cli(env, "migrate")
