@@ -82,8 +82,8 @@ class Settings(BaseSettings):
         16_000_000,
         ge=1024,
         description="Largest recording upload body (POST /lines/{id}/recordings), as sent: "
-        "16 MB holds about 250 km of CSV at 0.25 m (assumed); a gzip-compressed CSV holds "
-        "about three times more (413 above).",
+        "16 MB holds about 250 km of CSV at 0.25 m (assumed); a gzip-compressed CSV, three "
+        "times more or better (413 above).",
     )
     cancel_grace_s: float = Field(
         1.0, ge=0, description="After a cancel, a worker that has not stopped is killed."

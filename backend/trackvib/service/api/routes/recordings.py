@@ -66,7 +66,7 @@ def body_limit(settings, prefix: str) -> tuple[str, re.Pattern[str], int, str]:
     n = settings.max_recording_body_bytes
     msg = (
         f"recording upload larger than {n / 1e6:g} MB (TRACKVIB_MAX_RECORDING_BODY_BYTES): "
-        "gzip the CSV and upload the .csv.gz (a recording's CSV packs to about a third), "
+        "gzip the CSV and upload the .csv.gz (a recording's CSV packs to a third or less), "
         "or split the recording"
     )
     return "POST", re.compile(f"^{re.escape(prefix)}{UPLOAD_PATH}$"), n, msg
