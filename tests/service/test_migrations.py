@@ -208,12 +208,12 @@ def test_0008_lines_down_and_up_and_an_old_default_set_gains_the_geometry_quanti
     assert _tables(db) >= LINES
 
 
-def test_0011_an_earlier_recording_is_taken_as_down_negative(tmp_path):
+def test_0012_an_earlier_recording_is_taken_as_down_negative(tmp_path):
     """Recordings uploaded before the sign field were stored as given, i.e. with a dip
-    negative: 0011 gives them sign 'down_negative'; its downgrade drops the column only."""
-    db = tmp_path / "old10.db"
+    negative: 0012 gives them sign 'down_negative'; its downgrade drops the column only."""
+    db = tmp_path / "old11.db"
     alembic = [sys.executable, "-m", "alembic"]
-    _run([*alembic, "upgrade", "0010_forecasts"], db)
+    _run([*alembic, "upgrade", "0011_recording_alerts"], db)
     assert "sign" not in _columns(db, "recordings")
     with sqlite3.connect(db) as con:
         con.execute(
@@ -225,12 +225,12 @@ def test_0011_an_earlier_recording_is_taken_as_down_negative(tmp_path):
             "sample_interval_m, columns, quality, created_at) VALUES ('L', 1, 'old', 0, 100, "
             "401, 0.25, '[]', '{}', '2026-01-01 00:00:00')"
         )
-    _run([*alembic, "upgrade", "0011_recording_sign"], db)
+    _run([*alembic, "upgrade", "0012_recording_sign"], db)
     with sqlite3.connect(db) as con:
         assert con.execute("SELECT name, sign FROM recordings").fetchall() == [
             ("old", "down_negative")
         ]
-    _run([*alembic, "downgrade", "0010_forecasts"], db)
+    _run([*alembic, "downgrade", "0011_recording_alerts"], db)
     assert "sign" not in _columns(db, "recordings")
     with sqlite3.connect(db) as con:
         assert con.execute("SELECT name FROM recordings").fetchall() == [("old",)]

@@ -4,8 +4,8 @@ Recordings are stored with a dip negative ("down_negative"); an upload may give 
 "down_positive" and is converted on upload. The column keeps what the upload declared; rows
 uploaded before it were all taken as given, i.e. "down_negative".
 
-Revision ID: 0011_recording_sign
-Revises: 0010_forecasts
+Revision ID: 0012_recording_sign
+Revises: 0011_recording_alerts
 Create Date: 2026-12-20 17:45:00
 """
 
@@ -14,8 +14,8 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-revision: str = "0011_recording_sign"
-down_revision: str | None = "0010_forecasts"
+revision: str = "0012_recording_sign"
+down_revision: str | None = "0011_recording_alerts"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
