@@ -55,6 +55,8 @@ def test_allowed_transitions_table():
     for current in statuses:
         for wanted in statuses:
             expected = (current, wanted) in {
+                (JobStatus.HELD, JobStatus.QUEUED),
+                (JobStatus.HELD, JobStatus.CANCELLED),
                 (JobStatus.QUEUED, JobStatus.RUNNING),
                 (JobStatus.QUEUED, JobStatus.CANCELLED),
                 (JobStatus.RUNNING, JobStatus.SUCCEEDED),

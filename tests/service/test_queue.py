@@ -193,7 +193,7 @@ def test_statuses_route_and_job_built_from_the_row(settings):
         r = c.get("/api/v1/statuses")
         assert r.status_code == 200
         assert r.json() == {
-            "job": ["queued", "running", "succeeded", "failed", "cancelled"],
+            "job": ["held", "queued", "running", "succeeded", "failed", "cancelled"],
             "alert": ["open", "acknowledged", "resolved"],
         }
         job_out = c.post("/api/v1/jobs", json={"scenario": QUICK, "label": "q"}).json()

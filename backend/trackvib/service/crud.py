@@ -61,9 +61,11 @@ def create_job(
     max_attempts: int,
     submitted_by: str | None = None,
     study: tuple[int, int, int] | None = None,
+    held: bool = False,
 ) -> JobRow:
     """A queued job and its scenario row; ``study`` = (study id, window, run) for a window
-    of a line study."""
+    of a line study; ``held``: stored held, not queued (a study's window waits for its wave,
+    service/studies/settle.py releases it)."""
     srow = ScenarioRow(
         data=scenario,
         dofs=cost.get("dofs"),
@@ -78,7 +80,7 @@ def create_job(
         limits=limit_set.quantities,
         limit_set_version=limit_set.version,
         label=label,
-        status=JobStatus.QUEUED.value,
+        status=(JobStatus.HELD if held else JobStatus.QUEUED).value,
         progress=0.0,
         attempts=0,
         max_attempts=max_attempts,

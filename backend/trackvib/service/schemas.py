@@ -108,9 +108,21 @@ class CostOut(BaseModel):
     result_size_MB: float | None = None
 
 
+class CalibrationOut(BaseModel):
+    factor: float = Field(
+        description="measured wall seconds per second the cost model predicts, on one worker"
+    )
+    jobs: int = Field(description="recent succeeded jobs it was measured on (0: factor 1)")
+    basis: str
+
+
 class ValidateOut(BaseModel):
     scenario: ScenarioJSON = Field(..., description="The scenario, normalised by the solver")
     cost: CostOut
+    expected_wall_seconds: float = Field(
+        description="cost.expected_seconds times calibration.factor: the wall time to expect"
+    )
+    calibration: CalibrationOut
     max_expected_seconds: float
     max_job_memory_MB: float | None = None
     max_result_MB: float | None = None

@@ -1,5 +1,7 @@
 """Every job status change, in one place.
 
+    held --release--> queued   (a study's window waiting for its wave: service/studies/settle.py)
+    held --cancel---> cancelled
     queued --start--> running --succeed--> succeeded
        |                 |----fail-------> failed
        |                 |----cancel-----> cancelled
@@ -31,6 +33,7 @@ from trackvib.service.models import JobRow, utcnow
 
 
 class JobStatus(StrEnum):
+    HELD = "held"  # a study's window not yet in the queue (released in waves)
     QUEUED = "queued"
     RUNNING = "running"
     SUCCEEDED = "succeeded"
@@ -41,6 +44,7 @@ class JobStatus(StrEnum):
 JOB_STATUSES: tuple[str, ...] = tuple(s.value for s in JobStatus)
 FINAL = frozenset({JobStatus.SUCCEEDED, JobStatus.FAILED, JobStatus.CANCELLED})
 ALLOWED: dict[str, frozenset[str]] = {
+    JobStatus.HELD: frozenset({JobStatus.QUEUED, JobStatus.CANCELLED}),
     JobStatus.QUEUED: frozenset({JobStatus.RUNNING, JobStatus.CANCELLED}),
     JobStatus.RUNNING: frozenset(
         {JobStatus.SUCCEEDED, JobStatus.FAILED, JobStatus.CANCELLED, JobStatus.QUEUED}
@@ -67,6 +71,25 @@ def _move(job: JobRow, wanted: str) -> None:
     job.updated_at = utcnow()
     if wanted != JobStatus.RUNNING:
         job.lease_expires_at = None
+
+
+# ---- held -> queued ---------------------------------------------------------------------
+
+
+def release(session: Session, job_ids: list[int]) -> list[int]:
+    """Move the held jobs among ``job_ids`` to queued (a compare-and-set: a job released or
+    cancelled meanwhile is left alone). Returns the ids released; the caller commits, then
+    notifies the queue of each."""
+    if not job_ids:
+        return []
+    stmt = (
+        update(JobRow)
+        .where(JobRow.id.in_(job_ids), JobRow.status == JobStatus.HELD)
+        .values(status=JobStatus.QUEUED.value, updated_at=utcnow())
+        .returning(JobRow.id)
+        .execution_options(synchronize_session=False)
+    )
+    return sorted(session.execute(stmt).scalars().all())
 
 
 # ---- queued -> running ------------------------------------------------------------------
@@ -271,11 +294,11 @@ def finish(
 
 
 def cancel(job: JobRow) -> None:
-    """A queued job is cancelled at once; a running one gets the cancel flag (its worker
-    stops and marks it cancelled; the supervisor kills a worker that does not). Anything
-    else raises TransitionError."""
+    """A held or queued job is cancelled at once; a running one gets the cancel flag (its
+    worker stops and marks it cancelled; the supervisor kills a worker that does not).
+    Anything else raises TransitionError."""
     now = utcnow()
-    if job.status == JobStatus.QUEUED:
+    if job.status in (JobStatus.HELD, JobStatus.QUEUED):
         _move(job, JobStatus.CANCELLED)
         job.finished_at, job.error = now, "cancelled on request"
         job.cancel_requested, job.cancel_requested_at = True, now

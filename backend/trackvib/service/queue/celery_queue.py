@@ -8,7 +8,8 @@ A sweeper thread in the API process keeps the database and the broker in step, o
 - a running job whose lease ran out (its worker died, e.g. a whole machine): requeued by the
   one requeue rule and sent again;
 - queued jobs that wait longer than STALE_QUEUED_S while the broker holds fewer messages than
-  there are such jobs (the broker lost them: a restart without persistence): sent again.
+  there are such jobs (the broker lost them: a restart without persistence): sent again;
+- held study windows: the next wave is released into the queue (studies/settle.py) and sent.
 Sending twice is harmless: a task whose job is not queued exits without running."""
 
 from __future__ import annotations
@@ -141,10 +142,12 @@ class CeleryQueue(JobQueue):
 
     def sweep(self) -> dict[str, list[int]]:
         """One pass (see the module docstring). Returns the job ids acted on."""
+        from trackvib.service.studies.settle import release_waves
+
         now = utcnow()
         grace = timedelta(seconds=self.settings.cancel_grace_s)
         wall = timedelta(seconds=self.settings.job_wall_time_s + HARD_LIMIT_MARGIN_S)
-        out: dict[str, list[int]] = {"killed": [], "timed_out": [], "resent": []}
+        out: dict[str, list[int]] = {"killed": [], "timed_out": [], "resent": [], "released": []}
         with session_scope(self.factory) as s:
             running = s.scalars(select(JobRow).where(JobRow.status == JobStatus.RUNNING)).all()
             for job in running:
@@ -169,13 +172,16 @@ class CeleryQueue(JobQueue):
                 s, "the worker stopped renewing its lease", worker_dead=dead_here
             )["requeued"]
             heartbeats.forget_stale_workers(s)
+        with session_scope(self.factory) as s:
+            released = release_waves(s, self.settings)
         for job_id in out["killed"] + out["timed_out"]:
             self.app.control.revoke(task_id(job_id), terminate=True, signal=signal.SIGKILL)
         resend = list(requeued) + self._lost_messages()
-        for job_id in resend:
+        for job_id in resend + released:
             self.notify_submitted(job_id)
         out["resent"] = resend
-        if any(out.values()):
+        out["released"] = released
+        if any(v for k, v in out.items() if k != "released"):
             log.warning("queue sweeper: %s", out)
         return out
 

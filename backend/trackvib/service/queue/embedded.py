@@ -1,6 +1,7 @@
 """Embedded queue: a supervisor thread in the API process keeps a pool of worker processes
-alive, requeues jobs of workers that died, and kills workers that ignore a cancel or run past
-the wall-time limit."""
+alive, requeues jobs of workers that died, kills workers that ignore a cancel or run past
+the wall-time limit, and releases the next wave of held study windows (the workers poll the
+table, so a released window needs no message)."""
 
 from __future__ import annotations
 
@@ -164,6 +165,7 @@ class EmbeddedQueue(JobQueue):
                 self._settle_dead()
                 self._check_jobs()
                 self._recover_expired()
+                self._release_waves()
             except Exception as err:
                 self._db_failed(err)
             else:
@@ -204,6 +206,13 @@ class EmbeddedQueue(JobQueue):
             )
         if any(out.values()):
             log.warning("requeued jobs whose lease ran out: %s", out)
+
+    def _release_waves(self) -> None:
+        """Move held study windows into the queue as it has room (studies/settle.py)."""
+        from trackvib.service.studies.settle import release_waves
+
+        with session_scope(self.factory) as s:
+            release_waves(s, self.settings)
 
     def _check_workers(self) -> None:
         """Find dead workers, settle their jobs (outside the lock: a database write may wait),

@@ -1,5 +1,6 @@
 """Submitting a study: plan its windows, check each window x run scenario with the solver,
-then store the study and one queued job per window x run, in one transaction."""
+then store the study and one held job per window x run, in one transaction (the queue takes
+them in waves: studies/settle.py ``release_waves``)."""
 
 from __future__ import annotations
 
@@ -10,9 +11,10 @@ from sqlalchemy.orm import Session
 
 from trackvib.service import crud, solver_adapter
 from trackvib.service.errors import RefusalError, detail_item
+from trackvib.service.jobs.calibration import calibration
 from trackvib.service.models import LimitSetRow, StudyRow
 from trackvib.service.request_checks import check_scenario, limit_set_or_422
-from trackvib.service.studies import inputs
+from trackvib.service.studies import inputs, settle
 from trackvib.service.studies.schemas import StudyCreate
 
 
@@ -89,11 +91,13 @@ def _invalid(err: solver_adapter.ScenarioInvalidError, loc: list) -> RefusalErro
     )
 
 
-def estimate(planned: Planned, settings) -> dict[str, Any]:
-    """The body of ``POST /studies/estimate``."""
+def estimate(session: Session, planned: Planned, settings) -> dict[str, Any]:
+    """The body of ``POST /studies/estimate``: the plan, and its wall time on this service's
+    workers at the rate measured on its recent jobs (jobs/calibration.py)."""
     workers = max(int(settings.workers), 1)
     windows = len(planned.plan.windows)
     jobs = len(planned.scenarios)
+    cal = calibration(session)
     # the slowest worker's share: whole jobs are spread over the workers
     per_job = sorted((c["expected_seconds"] for _, c in planned.scenarios.values()), reverse=True)
     loads = [0.0] * workers
@@ -102,8 +106,10 @@ def estimate(planned: Planned, settings) -> dict[str, Any]:
     return {
         "windows": windows,
         "jobs": jobs,
-        "expected_seconds": round(max(loads), 1),
-        "solver_seconds": round(planned.solver_seconds, 1),
+        "expected_seconds": round(cal.seconds(max(loads)), 3),
+        "solver_seconds": round(planned.solver_seconds, 3),
+        "calibration": cal.to_dict(),
+        "wave_jobs": settle.wave_jobs(settings),
         "workers": workers,
         "margins": planned.plan.margins.to_dict(),
         "from_m": planned.from_m,
@@ -114,8 +120,8 @@ def estimate(planned: Planned, settings) -> dict[str, Any]:
 def store(
     session: Session, body: StudyCreate, planned: Planned, settings, submitted_by: str | None
 ) -> StudyRow:
-    """Add the study row and its queued window jobs (the caller commits, then notifies the
-    queue of ``[j.id for j in study.jobs]``)."""
+    """Add the study row and its window jobs, held (the caller releases the first wave with
+    ``settle.release_waves``, commits, then notifies the queue of the released ids)."""
     limit_set = planned.limit_set
     assert limit_set is not None
     study = StudyRow(
@@ -158,6 +164,7 @@ def store(
             max_attempts=settings.max_attempts,
             submitted_by=submitted_by,
             study=(study.id, w, r),
+            held=True,
         )
     session.flush()
     return study

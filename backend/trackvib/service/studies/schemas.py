@@ -8,7 +8,7 @@ from typing import Annotated, Any
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from trackvib.service import solver_adapter
-from trackvib.service.schemas import AlertLevel, JobStatus
+from trackvib.service.schemas import AlertLevel, CalibrationOut, JobStatus
 
 SPECTRA = solver_adapter.spectrum_names()
 MAX_RUNS = 10
@@ -127,7 +127,13 @@ class TimingOut(BaseModel):
     created_at: datetime
     started_at: datetime | None
     finished_at: datetime | None
-    elapsed_s: float | None
+    elapsed_s: float | None = Field(
+        description="since the first window started: to the end, or to now while it runs"
+    )
+    remaining_s: float | None = Field(
+        description="time left at the measured rate: elapsed_s per window done times the "
+        "windows not done (null before the first has finished; 0 once over)"
+    )
     solver_s: float = Field(description="sum of the windows' solve wall times, s")
 
 
@@ -174,8 +180,16 @@ class StudyDetail(StudyOut):
 class EstimateOut(BaseModel):
     windows: int
     jobs: int
-    expected_seconds: float = Field(description="estimated wall time on this service's workers")
-    solver_seconds: float = Field(description="sum of the windows' estimated solve times, s")
+    expected_seconds: float = Field(
+        description="estimated wall time on this service's workers: the cost model's times "
+        "the calibration factor, spread over the workers"
+    )
+    solver_seconds: float = Field(description="sum of the windows' modelled solve times, s")
+    calibration: CalibrationOut
+    wave_jobs: int = Field(
+        description="most window jobs of studies in the queue at a time; the rest wait held "
+        "and enter as earlier ones start (half of TRACKVIB_MAX_QUEUED_JOBS)"
+    )
     workers: int
     margins: MarginsOut
     from_m: float

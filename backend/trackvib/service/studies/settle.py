@@ -11,17 +11,24 @@ set, raises the alerts per ``(line_id, section_id)`` and moves the study to its 
 
 Settling is a compare-and-set on the study row, so two workers finishing the last two windows
 at once settle it once. It is called after each window's outcome is stored and, as a repair
-path, whenever a study is read."""
+path, whenever a study is read.
+
+Waves: a study's window jobs are stored *held*; :func:`release_waves` moves the oldest held
+windows (of every study, in submission order) to the queue while studies' windows take less
+than :data:`STUDY_QUEUE_SHARE` of TRACKVIB_MAX_QUEUED_JOBS and the queue has room. It is called
+when a study is submitted and by the queue backend on each of its periodic passes (the embedded
+supervisor, the Celery sweeper), which then notify the queue of the released ids."""
 
 from __future__ import annotations
 
 import logging
 from typing import Any
 
-from sqlalchemy import select, update
+from sqlalchemy import func, select, update
 from sqlalchemy.orm import Session
 
 from trackvib.service import alerts, arrays, checks, crud, solver_adapter
+from trackvib.service.jobs import lifecycle
 from trackvib.service.jobs.lifecycle import FINAL, JobStatus
 from trackvib.service.models import CheckRow, JobRow, ResultRow, StudyRow, utcnow
 from trackvib.service.studies import inputs
@@ -29,11 +36,41 @@ from trackvib.service.studies import inputs
 log = logging.getLogger("trackvib.studies")
 
 SETTLING = "settling"  # held only inside the settling transaction, never committed
+# The part of the queue cap (TRACKVIB_MAX_QUEUED_JOBS) that studies' windows may fill at a time
+# (chosen, assumed): half, so single jobs can still be submitted while a long study runs.
+STUDY_QUEUE_SHARE = 0.5
+WAITING = (JobStatus.HELD, JobStatus.QUEUED)
+
+
+def wave_jobs(settings) -> int:
+    """Most window jobs of studies waiting in the queue at a time (at least one)."""
+    return max(1, int(settings.max_queued_jobs * STUDY_QUEUE_SHARE))
+
+
+def release_waves(session: Session, settings) -> list[int]:
+    """Release held study windows into the queue, oldest first, up to the wave size and the
+    room under the queue cap. Returns the released job ids (the caller commits, then calls
+    ``queue.notify_submitted`` for each)."""
+    windows = (
+        session.scalar(
+            select(func.count()).where(
+                JobRow.status == JobStatus.QUEUED, JobRow.study_id.is_not(None)
+            )
+        )
+        or 0
+    )
+    room = min(wave_jobs(settings) - windows, settings.max_queued_jobs - crud.queued_count(session))
+    if room <= 0:
+        return []
+    ids = session.scalars(
+        select(JobRow.id).where(JobRow.status == JobStatus.HELD).order_by(JobRow.id).limit(room)
+    ).all()
+    return lifecycle.release(session, list(ids))
 
 
 def live_status(jobs: list[JobRow]) -> str:
     """The status of a study whose windows have not all finished."""
-    started = any(j.status != JobStatus.QUEUED for j in jobs)
+    started = any(j.status not in WAITING for j in jobs)
     return JobStatus.RUNNING.value if started else JobStatus.QUEUED.value
 
 

@@ -3,6 +3,7 @@ a line section's history across studies."""
 
 from __future__ import annotations
 
+from datetime import datetime
 from typing import Any
 
 from sqlalchemy import select
@@ -10,7 +11,7 @@ from sqlalchemy.orm import Session
 
 from trackvib.service import arrays, checks
 from trackvib.service.jobs.lifecycle import FINAL, JobStatus, shown_status
-from trackvib.service.models import JobRow, StudyRow
+from trackvib.service.models import JobRow, StudyRow, utcnow
 
 # the quantities a study's envelope endpoint serves: name -> (envelope channel, unit)
 ENVELOPES: dict[str, tuple[str, str]] = {
@@ -83,13 +84,7 @@ def study_out(session: Session, study: StudyRow, windows: bool = False) -> dict[
     failed = [j for j in jobs if j.status == JobStatus.FAILED]
     running = [j for j in jobs if j.status == JobStatus.RUNNING]
     fraction = (done + sum(j.progress or 0.0 for j in running)) / max(len(jobs), 1)
-    started = [j.started_at for j in jobs if j.started_at is not None]
-    finished_at = study.finished_at
-    start = min(started) if started else None
-    elapsed = None
-    if start is not None:
-        end = finished_at or max((j.finished_at or j.updated_at) for j in jobs)
-        elapsed = max((end - start).total_seconds(), 0.0) if study.status in FINAL else None
+    start, elapsed, remaining = timing(study, jobs, done)
     plan_windows = {w["index"]: w for w in study.windows}
     out = {
         "id": study.id,
@@ -128,8 +123,9 @@ def study_out(session: Session, study: StudyRow, windows: bool = False) -> dict[
         "timing": {
             "created_at": study.created_at,
             "started_at": start,
-            "finished_at": finished_at,
+            "finished_at": study.finished_at,
             "elapsed_s": elapsed,
+            "remaining_s": remaining,
             "solver_s": round(_solver_seconds(session, jobs), 3),
         },
         "model_version": study.model_version,
@@ -152,6 +148,25 @@ def study_out(session: Session, study: StudyRow, windows: bool = False) -> dict[
             for j in jobs
         ]
     return out
+
+
+def timing(
+    study: StudyRow, jobs: list[JobRow], done: int
+) -> tuple[datetime | None, float | None, float | None]:
+    """(started_at, elapsed_s, remaining_s): from the first window's start to the end (or to
+    now while the study runs), and the time left at the rate measured so far (elapsed per
+    window done, times the windows not done; None before the first window has finished)."""
+    started = [j.started_at for j in jobs if j.started_at is not None]
+    if not started:
+        return None, None, None
+    start = min(started)
+    if study.status in FINAL:
+        ends = [j.finished_at or j.updated_at for j in jobs]
+        end = study.finished_at or max(ends)
+        return start, round(max((end - start).total_seconds(), 0.0), 3), 0.0
+    elapsed = round(max((utcnow() - start).total_seconds(), 0.0), 3)
+    remaining = round(elapsed * (len(jobs) - done) / done, 3) if done else None
+    return start, elapsed, remaining
 
 
 def _solver_seconds(session: Session, jobs: list[JobRow]) -> float:

@@ -4,7 +4,8 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Body
 
-from trackvib.service.api.deps import AS_ENGINEER, AS_VIEWER, SettingsDep
+from trackvib.service.api.deps import AS_ENGINEER, AS_VIEWER, SessionDep, SettingsDep
+from trackvib.service.jobs.calibration import calibration
 from trackvib.service.request_checks import check_scenario
 from trackvib.service.schemas import SCENARIO_EXAMPLE, ErrorOut, ScenarioJSON, ValidateOut
 
@@ -20,12 +21,16 @@ router = APIRouter(tags=["scenarios"], dependencies=AS_VIEWER)
 )
 def validate_scenario(
     settings: SettingsDep,
+    session: SessionDep,
     scenario: Annotated[ScenarioJSON, Body(examples=[SCENARIO_EXAMPLE])],
 ) -> dict[str, Any]:
     normalised, cost = check_scenario(scenario, settings, ["body"])
+    cal = calibration(session)
     return {
         "scenario": normalised,
         "cost": cost,
+        "expected_wall_seconds": round(cal.seconds(cost["expected_seconds"]), 4),
+        "calibration": cal.to_dict(),
         "max_expected_seconds": settings.max_expected_seconds,
         "max_job_memory_MB": settings.max_job_memory_mb,
         "max_result_MB": settings.max_result_mb,

@@ -8,7 +8,7 @@ from fastapi import APIRouter, HTTPException, Path, Query
 from fastapi.responses import HTMLResponse
 from sqlalchemy import func, select
 
-from trackvib.service import audit, crud
+from trackvib.service import audit
 from trackvib.service.api.deps import (
     AS_ENGINEER,
     AS_VIEWER,
@@ -44,7 +44,7 @@ ERRORS: dict[int | str, dict[str, Any]] = {
     404: {"model": ErrorOut},
     409: {"model": ErrorOut},
     422: {"model": ErrorOut},
-    503: {"model": ErrorOut, "description": "Storage unavailable, or the queue is full"},
+    503: {"model": ErrorOut, "description": "Storage unavailable"},
 }
 QuantityName = Annotated[
     str, Query(description=f"one of {', '.join(views.ENVELOPES)}", max_length=64)
@@ -69,7 +69,7 @@ def _study(session, study_id: int) -> StudyRow:
     summary="Plan a study without submitting it: window count and estimated time",
 )
 def estimate_study(body: StudyCreate, session: SessionDep, settings: SettingsDep) -> dict:
-    return create.estimate(create.plan(session, body, settings), settings)
+    return create.estimate(session, create.plan(session, body, settings), settings)
 
 
 @router.api_route(
@@ -87,7 +87,7 @@ def estimate_other_methods() -> None:
     status_code=202,
     response_model=StudyDetail,
     responses=ERRORS,
-    summary="Submit a line study: its windows x runs run as jobs on the queue",
+    summary="Submit a line study: its windows x runs run as jobs, queued in waves",
 )
 def create_study(
     body: StudyCreate,
@@ -97,17 +97,6 @@ def create_study(
     principal: EngineerDep,
 ) -> dict:
     planned = create.plan(session, body, settings)
-    queued = crud.queued_count(session)
-    if queued + len(planned.scenarios) > settings.max_queued_jobs:
-        raise error(
-            503,
-            f"the queue cannot take this study's {len(planned.scenarios)} window jobs: "
-            f"{queued} are waiting of at most {settings.max_queued_jobs} "
-            "(TRACKVIB_MAX_QUEUED_JOBS); submit again when some have run, or study a shorter "
-            "range",
-            ["body"],
-            "queue_full",
-        )
     submitter = principal.name if principal.user_id is not None else None
     study = create.store(session, body, planned, settings, submitter)
     audit.record(
@@ -124,8 +113,9 @@ def create_study(
             "jobs": len(planned.scenarios),
         },
     )
+    job_ids = settle.release_waves(session, settings)  # the first wave; the rest are held
+    session.expire_all()
     out = views.study_out(session, study, windows=True)
-    job_ids = [j.id for j in study.jobs]
     session.commit()
     for job_id in job_ids:
         queue.notify_submitted(job_id)
@@ -217,7 +207,7 @@ def cancel_study(study_id: StudyId, session: SessionDep, queue: QueueDep) -> dic
         )
     notify = []
     for job in study.jobs:
-        if job.status in (JobStatus.QUEUED, JobStatus.RUNNING):
+        if job.status in (JobStatus.HELD, JobStatus.QUEUED, JobStatus.RUNNING):
             lifecycle.cancel(job)
             notify.append(job.id)
     session.flush()

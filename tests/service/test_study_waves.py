@@ -1,0 +1,60 @@
+"""A study with more windows than the queue cap runs to the end (issue 18, item 9), on both
+queue backends: its windows enter the queue in waves (the rest are held and released as earlier
+ones start), so the submit is not refused, and every section comes out assessed.
+
+Kept small: a 120 m line in six 20 m sections, 20 m windows, one moving load at 200 km/h
+(about a second per window), the queue cap lowered to 4 jobs through TRACKVIB_MAX_QUEUED_JOBS."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from .conftest import QUEUE_BACKENDS, backend_service
+
+CAP = 4  # TRACKVIB_MAX_QUEUED_JOBS in this test
+LINE_ID = "WAVES"
+TRACK = {"preset": "zhai-2004", "rail": {"elements_per_bay": 2}}
+SECTIONS = [{"id": f"S{i + 1}", "start_m": 20 * i, "end_m": 20 * (i + 1)} for i in range(6)]
+RUN = {"vehicle": {"type": "moving_load", "loads_kN": [100], "offsets_m": [0]}, "speed_kmh": 200}
+BODY = {"line_id": LINE_ID, "from_m": 0, "to_m": 120, "window_m": 20, "runs": [RUN]}
+
+
+@pytest.mark.parametrize("backend", QUEUE_BACKENDS)
+def test_a_study_with_more_windows_than_the_queue_cap_finishes(backend, request, tmp_path):
+    env = {"TRACKVIB_MAX_QUEUED_JOBS": str(CAP)}
+    with backend_service(backend, request, tmp_path, **env) as svc:
+        c = svc.client
+        r = c.post("/lines", json={"id": LINE_ID, "name": "waves", "track": TRACK,
+                                   "sections": SECTIONS})  # fmt: skip
+        assert r.status_code == 201, r.text
+        est = c.post("/studies/estimate", json=BODY)
+        assert est.status_code == 200, est.text
+        est = est.json()
+        assert est["jobs"] == est["windows"] == 6 > CAP
+        # the estimate says how the study is queued: at most half the cap at a time
+        assert est["wave_jobs"] == CAP // 2
+        r = c.post("/studies", json=BODY)
+        assert r.status_code == 202, r.text
+        study = r.json()
+        statuses = [w["status"] for w in study["windows"]]
+        assert statuses.count("queued") == CAP // 2 and statuses.count("held") == 6 - CAP // 2
+        seen_queued = 0
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline:
+            st = c.get(f"/studies/{study['id']}").json()
+            queued = sum(1 for w in st["windows"] if w["status"] == "queued")
+            seen_queued = max(seen_queued, queued)
+            if st["status"] in ("succeeded", "failed", "cancelled"):
+                break
+            time.sleep(0.3)
+        else:
+            raise AssertionError(f"study did not finish: {st}")
+        assert seen_queued <= CAP // 2  # never more of its windows in the queue than a wave
+        assert st["status"] == "succeeded", st
+        assert st["progress"]["done"] == st["progress"]["total"] == 6
+        assert st["not_assessed"] == [] and st["failed_windows"] == []
+        secs = c.get(f"/studies/{study['id']}/sections").json()["items"]
+        assert [s["section_id"] for s in secs] == [s["id"] for s in SECTIONS]
+        assert all(s["assessed"] for s in secs), secs
