@@ -1,7 +1,7 @@
 // node --test frontend/tests/
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { studyForm, newRun, studyBody, studyFieldKeys, durationText, estimateText, progressText, isStudyActive } from '../js/state/study.js';
+import { studyForm, newRun, studyBody, studyFieldKeys, durationText, estimateText, progressText, timingText, isStudyActive } from '../js/state/study.js';
 import { placeErrors } from '../js/state/lines.js';
 
 const LINE = { id: 'L1', start_m: 0, end_m: 5000 };
@@ -56,4 +56,22 @@ test('estimate and progress read as sentences', () => {
   assert.equal(progressText({ status: 'succeeded', progress: { done: 20, total: 20, failed: 0, fraction: 1 } }).fraction, 1);
   assert.equal(isStudyActive({ status: 'running' }), true);
   assert.equal(isStudyActive({ status: 'succeeded' }), false);
+});
+
+test('the progress shows elapsed time and the time left at the measured rate', () => {
+  const running = { status: 'running', progress: { done: 2, total: 8 }, timing: { elapsed_s: 100, remaining_s: 300 } };
+  assert.equal(timingText(running), `elapsed ${durationText(100)} · about ${durationText(300)} left (2 of 8 windows in ${durationText(100)})`);
+  const first = { status: 'running', progress: { done: 0, total: 8 }, timing: { elapsed_s: 12, remaining_s: null } };
+  assert.equal(timingText(first), `elapsed ${durationText(12)} · time left once the first window has finished`);
+  assert.equal(timingText({ status: 'queued', progress: { done: 0, total: 8 }, timing: { elapsed_s: null, remaining_s: null } }), 'waiting for a worker');
+  assert.equal(timingText({ status: 'succeeded', progress: { done: 8, total: 8 }, timing: { elapsed_s: 400, remaining_s: 0 } }), `took ${durationText(400)}`);
+  for (const s of [running, first]) assert.doesNotMatch(timingText(s), /null|undefined|NaN/);
+});
+
+test('the estimate names the calibration and the waves', () => {
+  const est = { windows: 200, jobs: 200, expected_seconds: 1800, wave_jobs: 50, calibration: { factor: 6.62, jobs: 20 } };
+  assert.equal(estimateText(est, 1),
+    `200 windows × 1 run = 200 jobs, about ${durationText(1800)} (model × 6.6, measured on the last 20 jobs); queued in waves of at most 50 jobs.`);
+  const fresh = { windows: 2, jobs: 2, expected_seconds: 20, wave_jobs: 50, calibration: { factor: 1, jobs: 0 } };
+  assert.equal(estimateText(fresh, 1), `2 windows × 1 run = 2 jobs, about ${durationText(20)} (the cost model's figure: no job has run yet).`);
 });

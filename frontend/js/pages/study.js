@@ -1,7 +1,7 @@
 // Studies: #/studies/new?line=L1 (the form) and #/studies/{id} (its progress, polled while it
 // runs, with a link to the line view that shows its results).
 import { api, items } from '../api.js';
-import { el, clear, errorBox, loading, reloadRoute, jobsActive, toast, levelBadge } from '../ui.js';
+import { el, add, clear, errorBox, loading, reloadRoute, jobsActive, toast, levelBadge } from '../ui.js';
 import { can, needsRoleNote } from '../auth.js';
 import { studyFormView } from '../components/study/studyForm.js';
 import { studyProgress } from '../components/study/studyProgress.js';
@@ -62,14 +62,14 @@ async function renderProgress(main, id) {
   }
   function drawActions(s) {
     const active = isStudyActive(s);
-    clear(actions).append(
+    add(clear(actions),
       !active ? el('button', { type: 'button', 'data-testid': 'study-report', onclick: openReport }, 'Printable report') : null,
       s.status === 'succeeded' && can('submit') ? el('a.btn', { href: `#/studies/${encodeURIComponent(id)}/forecast`, 'data-testid': 'study-forecast' }, 'Settlement forecast…') : null,
       active && can('cancel') ? el('button.danger', { type: 'button', 'data-testid': 'study-cancel', onclick: () => act(() => api.cancelStudy(id), `Cancel requested for study ${id}`) }, 'Cancel study') : null,
       !active && can('deleteJob') ? el('button.danger', {
         type: 'button', 'data-testid': 'study-delete',
         onclick: () => { if (window.confirm(`Delete study ${id} with its windows, checks and alerts?`)) act(async () => { await api.deleteStudy(id); location.hash = `#/lines/${encodeURIComponent(s.line_id)}`; }, `Study ${id} deleted`); },
-      }, 'Delete') : null);
+      }, 'Delete') : null); // add(), not append(): a null child is no "null" text
     clear(result);
     if (!active) {
       result.append(el('p', { 'data-testid': 'study-result' }, 'Worst level: ', levelBadge(s.worst_level),

@@ -12,4 +12,4 @@ export function jobDuration(job, now = Date.now()) {
 }
 
 /** A job still to finish: queued or running. */
-export function isActive(job) { return job.status === 'queued' || job.status === 'running'; }
+export function isActive(job) { return ['held', 'queued', 'running'].includes(job.status); }

@@ -94,6 +94,13 @@ export function durationText(s) {
   return `${h} h ${String(Math.round((s - h * 3600) / 60)).padStart(2, '0')} min`;
 }
 
+/** The calibration of an estimate ({factor, jobs}) in words, '' without one. */
+function calibrationText(cal) {
+  if (!cal || !Number.isFinite(cal.jobs)) return '';
+  if (!cal.jobs) return " (the cost model's figure: no job has run yet)";
+  return ` (model × ${Number(cal.factor).toFixed(1)}, measured on the last ${cal.jobs} job${cal.jobs === 1 ? '' : 's'})`;
+}
+
 /** POST /studies/estimate's answer -> one sentence. */
 export function estimateText(est, nRuns) {
   if (!est) return '';
@@ -102,7 +109,8 @@ export function estimateText(est, nRuns) {
   const runs = nRuns ? ` × ${nRuns} run${nRuns === 1 ? '' : 's'}` : '';
   const m = est.margins;
   const margins = m && Number.isFinite(m.run_in_m) ? `; each window adds ${Math.round(m.run_in_m)} m run-in and ${Math.round(m.run_out_m)} m run-out` : '';
-  return `${w} window${w === 1 ? '' : 's'}${runs} = ${j} job${j === 1 ? '' : 's'}, about ${durationText(est.expected_seconds)}${margins}.`;
+  const waves = Number.isFinite(est.wave_jobs) && j > est.wave_jobs ? `; queued in waves of at most ${est.wave_jobs} jobs` : '';
+  return `${w} window${w === 1 ? '' : 's'}${runs} = ${j} job${j === 1 ? '' : 's'}, about ${durationText(est.expected_seconds)}${calibrationText(est.calibration)}${margins}${waves}.`;
 }
 
 /** A study still to finish (queued or running, as a job: state/jobs.js). */
@@ -119,4 +127,16 @@ export function progressText(study) {
   const parts = [`${status}: ${done} of ${total} window run${total === 1 ? '' : 's'} done`];
   if (failed) parts.push(`${failed} failed`);
   return { fraction: Math.max(0, Math.min(1, fraction)), text: parts.join(', ') };
+}
+
+/** StudyOut -> its timing in words: elapsed and the time left at the measured rate while it
+ * runs (timing.remaining_s), the time it took once it is over. */
+export function timingText(study) {
+  const t = (study && study.timing) || {};
+  const p = (study && study.progress) || {};
+  const elapsed = Number.isFinite(t.elapsed_s) ? t.elapsed_s : null;
+  if (!isStudyActive(study)) return elapsed === null ? '' : `took ${durationText(elapsed)}`;
+  if (elapsed === null) return 'waiting for a worker';
+  if (!Number.isFinite(t.remaining_s)) return `elapsed ${durationText(elapsed)} · time left once the first window has finished`;
+  return `elapsed ${durationText(elapsed)} · about ${durationText(t.remaining_s)} left (${p.done} of ${p.total} windows in ${durationText(elapsed)})`;
 }

@@ -1,7 +1,8 @@
 // A study's progress while it runs (GET /studies/{id} polled): status, windows done out of the
-// total, the failed windows with their errors, and the timing.
-import { el, clear, statusBadge, progressBar, updateProgressBar, fmtDuration } from '../../ui.js';
-import { progressText } from '../../state/study.js';
+// total, the failed windows with their errors, and the timing (elapsed, time left at the
+// measured rate).
+import { el, clear, statusBadge, progressBar, updateProgressBar } from '../../ui.js';
+import { progressText, timingText } from '../../state/study.js';
 
 export function studyProgress() {
   const bar = progressBar(0, 'queued', 'study-progress');
@@ -9,15 +10,14 @@ export function studyProgress() {
   const text = el('div', { 'data-testid': 'study-progress-text' });
   const badge = el('span');
   const failed = el('div');
-  const timing = el('div.hint');
+  const timing = el('div.hint', { 'data-testid': 'study-timing' });
   const root = el('div.study-progress', el('div.row', badge, text), bar, timing, failed);
   root.update = (study) => {
     const p = progressText(study);
     clear(badge).appendChild(statusBadge(study.status));
     text.textContent = ` ${p.text}`;
     updateProgressBar(bar, p.fraction, study.status);
-    const t = study.timing || {};
-    timing.textContent = Number.isFinite(t.elapsed_s) ? `elapsed ${fmtDuration(t.elapsed_s)}` : '';
+    timing.textContent = timingText(study);
     const fw = study.failed_windows || [];
     clear(failed);
     if (fw.length) {
