@@ -85,7 +85,10 @@ class Settings(BaseSettings):
         "third of this; a job whose lease ran out is requeued (its worker is presumed dead).",
     )
     max_queued_jobs: int = Field(
-        100, ge=1, description="Most jobs waiting in the queue; a submit beyond it gets 503."
+        100,
+        ge=1,
+        description="Most jobs waiting in the queue; a job submit beyond it gets 503. A study's "
+        "windows enter the queue in waves of at most half of it (never refused for it).",
     )
     min_free_disk_mb: float = Field(
         20.0,
