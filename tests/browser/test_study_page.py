@@ -41,6 +41,13 @@ def test_study_header_reads_as_words_running_and_finished(page, server, artifact
     first = _header(page)
     assert f"Study {sid}" in first and "line BSP" in first and "header check" in first, first
     assert not NOT_WORDS.search(first), first
+    status, timing = page.evaluate(  # one read: the page redraws every second
+        """() => [document.querySelector('.study-progress [data-status]').dataset.status,
+                  document.querySelector('[data-testid=study-timing]').innerText]"""
+    )
+    if status in ("queued", "running"):  # caught while it runs: elapsed, or still waiting
+        assert timing == "waiting for a worker" or timing.startswith("elapsed "), timing
+        assert not NOT_WORDS.search(timing), timing
     page.wait_for_function(
         "['succeeded', 'failed', 'cancelled'].includes("
         "document.querySelector('.study-progress [data-status]')?.dataset.status)",

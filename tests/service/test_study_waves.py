@@ -58,3 +58,45 @@ def test_a_study_with_more_windows_than_the_queue_cap_finishes(backend, request,
         secs = c.get(f"/studies/{study['id']}/sections").json()["items"]
         assert [s["section_id"] for s in secs] == [s["id"] for s in SECTIONS]
         assert all(s["assessed"] for s in secs), secs
+
+
+def test_waves_leave_single_jobs_room_and_fill_up_as_windows_start(make_client):
+    """In-process, no workers: the first wave is half the cap; single jobs take the other half;
+    a window that starts makes room for the next wave, never beyond the cap."""
+    from sqlalchemy import create_engine
+    from sqlalchemy.orm import Session
+
+    from trackvib.service.jobs import lifecycle
+    from trackvib.service.settings import Settings
+    from trackvib.service.studies.settle import release_waves
+
+    from .conftest import QUICK
+
+    c = make_client(max_queued_jobs=CAP)
+    assert c.post("/lines", json={"id": LINE_ID, "name": "w", "track": TRACK,
+                                  "sections": SECTIONS}).status_code == 201  # fmt: skip
+    r = c.post("/studies", json=BODY)
+    assert r.status_code == 202, r.text
+    sid = r.json()["id"]
+
+    def statuses() -> list[str]:
+        return [w["status"] for w in c.get(f"/studies/{sid}").json()["windows"]]
+
+    assert statuses().count("queued") == CAP // 2
+    for _ in range(CAP - CAP // 2):  # the other half of the queue is the single jobs'
+        assert c.post("/jobs", json={"scenario": QUICK}).status_code == 202
+    full = c.post("/jobs", json={"scenario": QUICK})
+    assert full.status_code == 503 and full.json()["detail"][0]["type"] == "queue_full"
+    settings = Settings(database_url=c.database_url, max_queued_jobs=CAP)
+    engine = create_engine(c.database_url)
+    with Session(engine) as s:
+        assert release_waves(s, settings) == []  # the queue is full: nothing more
+        first = lifecycle.claim_next(s, "test-host:1")  # the oldest queued job: a window
+        s.commit()
+        released = release_waves(s, settings)
+        s.commit()
+    engine.dispose()
+    assert first is not None and len(released) == 1
+    st = statuses()
+    assert st.count("running") == 1 and st.count("queued") == CAP // 2
+    assert st.count("held") == 6 - 1 - CAP // 2
