@@ -51,6 +51,9 @@ def release_waves(session: Session, settings) -> list[int]:
     """Release held study windows into the queue, oldest first, up to the wave size and the
     room under the queue cap. Returns the released job ids (the caller commits, then calls
     ``queue.notify_submitted`` for each)."""
+    held = select(JobRow.id).where(JobRow.status == JobStatus.HELD)
+    if session.scalar(held.limit(1)) is None:  # the usual pass: one indexed look
+        return []
     windows = (
         session.scalar(
             select(func.count()).where(
@@ -62,9 +65,7 @@ def release_waves(session: Session, settings) -> list[int]:
     room = min(wave_jobs(settings) - windows, settings.max_queued_jobs - crud.queued_count(session))
     if room <= 0:
         return []
-    ids = session.scalars(
-        select(JobRow.id).where(JobRow.status == JobStatus.HELD).order_by(JobRow.id).limit(room)
-    ).all()
+    ids = session.scalars(held.order_by(JobRow.id).limit(room)).all()
     return lifecycle.release(session, list(ids))
 
 
