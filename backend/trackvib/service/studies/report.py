@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import html
 import math
+from collections.abc import Sequence
 from typing import Any
 
 from sqlalchemy import select
@@ -19,17 +20,23 @@ LEVEL_COLOURS = {
     "intervention": "#f39c4a",
     "immediate_action": "#d9453b",
 }
+# the limit lines of the strip chart: darker than the band fills, so they read on white
+LIMIT_STROKES = {"alert": "#b58f00", "intervention": "#d9641b", "immediate_action": "#a8201a"}
 NOT_ASSESSED_COLOUR = "#b8b8b8"
 RUN_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#17becf")
-CSS = """
-body{font:13px/1.4 system-ui,sans-serif;margin:24px;color:#222}
-h1{font-size:20px}h2{font-size:15px;margin-top:22px;border-bottom:1px solid #ccc}
-table{border-collapse:collapse;margin:6px 0}td,th{border:1px solid #ccc;padding:3px 7px;
-text-align:left}th{background:#f2f2f2}.num{text-align:right}
-.lv-alert{background:#f3d36b}.lv-intervention{background:#f39c4a}
-.lv-immediate_action{background:#d9453b;color:#fff}.na{background:#ddd}
-svg text{font:11px system-ui,sans-serif}
-@media print{body{margin:10mm}h2{break-after:avoid}table,svg{break-inside:avoid}}
+# the strips always drawn; a quantity with an exceedance gets its own strip too
+STRIP_QUANTITIES = ("wheel_rail_force_kN", "rail_deflection_mm")
+FONT_PX = 11  # the SVG text size (CSS below); the layout allows up to 1 em per character
+CSS = f"""
+body{{font:13px/1.4 system-ui,sans-serif;margin:24px;color:#222}}
+h1{{font-size:20px}}h2{{font-size:15px;margin-top:22px;border-bottom:1px solid #ccc}}
+table{{border-collapse:collapse;margin:6px 0}}td,th{{border:1px solid #ccc;padding:3px 7px;
+text-align:left}}th{{background:#f2f2f2}}.num{{text-align:right}}
+.lv-alert{{background:#f3d36b}}.lv-intervention{{background:#f39c4a}}
+.lv-immediate_action{{background:#d9453b;color:#fff}}.na{{background:#ddd}}
+svg{{max-width:100%;height:auto;display:block;margin:4px 0 10px}}
+svg text{{font:{FONT_PX}px system-ui,sans-serif}}
+@media print{{body{{margin:10mm}}h2{{break-after:avoid}}table,svg{{break-inside:avoid}}}}
 """
 
 
@@ -59,32 +66,201 @@ class _Raw(str):
     """A pre-rendered table cell."""
 
 
+def quantity_label(name: str) -> str:
+    """A quantity's label from the one list (checks.QUANTITIES); the name if unknown."""
+    spec = checks.QUANTITIES.get(name)
+    return spec.label if spec else name.replace("_", " ")
+
+
+def quantity_unit(name: str, fallback: str = "") -> str:
+    spec = checks.QUANTITIES.get(name)
+    return spec.unit if spec else fallback
+
+
+def run_name(study: StudyRow, r: int) -> str:
+    """A run in words: "run 1: coach 120 (manchester-coach, 120 km/h)"."""
+    run = study.runs[r]
+    vehicle = run["vehicle"] if isinstance(run["vehicle"], str) else "custom vehicle"
+    label = run.get("label") or ""
+    what = f"{vehicle}, {run['speed_kmh']:g} km/h"
+    return f"run {r + 1}: {label} ({what})" if label else f"run {r + 1}: {what}"
+
+
+def exceedance_stretch(
+    x_m: Sequence[float],
+    values: Sequence[float | None],
+    start_m: float,
+    end_m: float,
+    limit: float,
+    direction: str,
+) -> dict[str, Any] | None:
+    """Where a per-sleeper envelope reaches ``limit`` inside [start_m, end_m], m. Each sleeper
+    stands for its cell, half-way to its neighbours and clipped to the section. Returns the
+    total length, the first and last chainage and the number of separate stretches; None when
+    no sleeper of the section reaches the limit (the peak lies between sleepers)."""
+    pts = sorted(
+        (float(x), float(v))
+        for x, v in zip(x_m, values, strict=False)
+        if v is not None and math.isfinite(v)
+    )
+    length, first, last, stretches, inside_prev = 0.0, None, None, 0, False
+    for i, (x, v) in enumerate(pts):
+        if not start_m <= x <= end_m:
+            inside_prev = False
+            continue
+        reached = v >= limit if direction == "above" else v <= limit
+        if not reached:
+            inside_prev = False
+            continue
+        lo = (x + pts[i - 1][0]) / 2 if i > 0 else x
+        hi = (x + pts[i + 1][0]) / 2 if i + 1 < len(pts) else x
+        lo, hi = max(lo, start_m), min(hi, end_m)
+        length += max(hi - lo, 0.0)
+        first = lo if first is None else first
+        last = hi
+        stretches += 0 if inside_prev else 1
+        inside_prev = True
+    if first is None or last is None:
+        return None
+    return {"length_m": length, "from_m": first, "to_m": last, "stretches": stretches}
+
+
+def exceedances(session: Session, study: StudyRow) -> list[dict[str, Any]]:
+    """Every assessed check of the study that reached a level, worst first, each with its own
+    length along the chainage: from the run's per-sleeper envelope where it reaches the
+    level's limit (``length_basis`` "envelope"), "between_sleepers" when no sleeper does, or
+    "section" (only the section's maximum is known: no stored envelope)."""
+    rows = session.scalars(
+        select(CheckRow).where(CheckRow.study_id == study.id, CheckRow.level.is_not(None))
+    ).all()
+    sections = {s["section_id"]: s for s in views.section_rows(study)}
+    envelopes: dict[str, dict[str, Any]] = {}
+    out = []
+    for c in rows:
+        sec = sections.get(c.section_id, {})
+        run = c.run_index or 0
+        limit = (c.limits or {}).get(c.level or "")
+        entry: dict[str, Any] = {
+            "section_id": c.section_id,
+            "chainage_m": c.chainage_m,
+            "section_length_m": (sec["end_m"] - sec["start_m"]) if sec else None,
+            "length_m": None,
+            "from_m": None,
+            "to_m": None,
+            "stretches": 0,
+            "length_basis": "section",
+            "quantity": c.quantity,
+            "label": quantity_label(c.quantity),
+            "value": c.value,
+            "unit": quantity_unit(c.quantity, c.unit),
+            "limit": limit,
+            "level": c.level,
+            "run_index": run,
+            "run": study.runs[run].get("label") or "",
+        }
+        if sec and limit is not None and c.quantity in views.ENVELOPES:
+            if c.quantity not in envelopes:
+                envelopes[c.quantity] = views.envelope(study, c.quantity)
+            env_run = envelopes[c.quantity]["runs"][run]
+            if env_run["chainage_m"]:
+                stretch = exceedance_stretch(
+                    env_run["chainage_m"],
+                    env_run["values"],
+                    sec["start_m"],
+                    sec["end_m"],
+                    float(limit),
+                    c.direction,
+                )
+                entry["length_basis"] = "envelope" if stretch else "between_sleepers"
+                entry.update(stretch or {})
+        out.append(entry)
+    out.sort(key=lambda e: (-checks.LEVELS.index(e["level"]), e["chainage_m"] or 0.0))
+    return out
+
+
+def length_text(e: dict[str, Any]) -> str:
+    """An exceedance's length in words, saying what it was measured on."""
+    if e["length_basis"] == "envelope":
+        text = f"{e['length_m']:.1f} m ({km(e['from_m'])} to {km(e['to_m'])})"
+        return text + (f", in {e['stretches']} stretches" if e["stretches"] > 1 else "")
+    if e["length_basis"] == "between_sleepers":
+        return "under one sleeper bay (the peak lies between sleepers)"
+    if e["section_length_m"] is None:
+        return "not known"
+    return f"section length {e['section_length_m']:.0f} m (only the section maximum is known)"
+
+
+def limit_segments(
+    session: Session, study: StudyRow, quantity: str
+) -> list[tuple[str, float, float, float]]:
+    """The limit lines of one quantity: ``(level, limit, from_m, to_m)``, from the study's
+    checks (each section's own limits), sections with the same limit merged."""
+    rows = session.scalars(
+        select(CheckRow).where(CheckRow.study_id == study.id, CheckRow.quantity == quantity)
+    ).all()
+    spans = {s["section_id"]: (s["start_m"], s["end_m"]) for s in views.section_rows(study)}
+    found: set[tuple[str, float, float, float]] = set()
+    for c in rows:
+        if c.section_id not in spans:
+            continue
+        for level in checks.LEVELS:
+            limit = (c.limits or {}).get(level)
+            if limit is not None and math.isfinite(limit):
+                found.add((level, float(limit), *spans[c.section_id]))
+    merged: list[tuple[str, float, float, float]] = []
+    for level, limit, a, b in sorted(found):
+        if merged and merged[-1][:2] == (level, limit) and a <= merged[-1][3] + 1e-6:
+            merged[-1] = (level, limit, merged[-1][2], max(b, merged[-1][3]))
+        else:
+            merged.append((level, limit, a, b))
+    return merged
+
+
 def _strip(
-    study: StudyRow, sections: list[dict[str, Any]], quantity: str, title: str, height: int = 150
+    session: Session,
+    study: StudyRow,
+    sections: list[dict[str, Any]],
+    quantity: str,
+    height: int = 130,
 ) -> str:
-    """One strip of the chart: the run envelopes of ``quantity`` along the chainage, over the
-    section bands coloured by worst level."""
-    width, left, right, top, bottom = 900, 60, 10, 18, 24
+    """One strip of the chart: the run envelopes of ``quantity`` along the chainage over the
+    section bands coloured by worst level, the limit lines of the study's checks, the km+m
+    ticks and a legend of the runs and limits."""
+    # margins leave room for a tick label of 8 characters centred on either end (1 em each)
+    width, left, right, top = 900, 60, 48, 20
+    plot_bottom = top + height
     x0, x1 = study.from_m, study.to_m
     env = views.envelope(study, quantity)
+    label, unit = quantity_label(quantity), quantity_unit(quantity, env["unit"])
+    limits = limit_segments(session, study, quantity)
     values = [v for r in env["runs"] for v in r["values"] if v is not None and math.isfinite(v)]
+    values += [lim for _, lim, _, _ in limits]
     lo, hi = (min(values), max(values)) if values else (0.0, 1.0)
     lo, hi = min(lo, 0.0), hi if hi > lo else lo + 1.0
+    hi += 0.05 * (hi - lo)  # head room for the highest line
 
     def px(x: float) -> float:
         return left + (x - x0) / max(x1 - x0, 1e-9) * (width - left - right)
 
     def py(y: float) -> float:
-        return top + (hi - y) / (hi - lo) * (height - top - bottom)
+        return top + (hi - y) / (hi - lo) * height
 
-    parts = [f'<svg width="{width}" height="{height}" role="img" aria-label="{_e(title)}">']
+    body: list[str] = []
     for sec in sections:
         colour = LEVEL_COLOURS.get(sec["worst_level"]) if sec["assessed"] else NOT_ASSESSED_COLOUR
-        parts.append(
+        body.append(
             f'<rect x="{px(sec["start_m"]):.1f}" y="{top}" '
             f'width="{max(px(sec["end_m"]) - px(sec["start_m"]), 0.5):.1f}" '
-            f'height="{height - top - bottom}" fill="{colour}" opacity="0.45"/>'
+            f'height="{height}" fill="{colour}" opacity="0.45"/>'
         )
+    for level, limit, a, b in limits:
+        y = f"{py(limit):.1f}"
+        body.append(
+            f'<line class="limit" data-level="{level}" data-value="{limit:g}" '
+            f'x1="{px(max(a, x0)):.1f}" y1="{y}" x2="{px(min(b, x1)):.1f}" y2="{y}" '
+            f'stroke="{LIMIT_STROKES[level]}" stroke-width="1" stroke-dasharray="5 3"/>'
+        )
+    drawn_runs = []
     for i, run in enumerate(env["runs"]):
         pts = [
             f"{px(x):.1f},{py(v):.1f}"
@@ -93,47 +269,59 @@ def _strip(
         ]
         if pts:
             colour = RUN_COLOURS[i % len(RUN_COLOURS)]
-            parts.append(
-                f'<polyline fill="none" stroke="{colour}" stroke-width="1.2" '
+            drawn_runs.append((i, colour))
+            body.append(
+                f'<polyline data-run="{i}" fill="none" stroke="{colour}" stroke-width="1.2" '
                 f'points="{" ".join(pts)}"/>'
             )
-    axis_y = height - bottom
-    parts.append(
-        f'<line x1="{left}" y1="{axis_y}" x2="{width - right}" y2="{axis_y}" stroke="#444"/>'
+    body.append(
+        f'<line x1="{left}" y1="{plot_bottom}" x2="{width - right}" y2="{plot_bottom}" '
+        'stroke="#444"/>'
     )
+    tick_y = plot_bottom + 14
     for k in range(6):
         x = x0 + (x1 - x0) * k / 5
-        parts.append(f'<text x="{px(x):.1f}" y="{height - 8}" text-anchor="middle">{km(x)}</text>')
-    parts.append(f'<text x="{left}" y="12">{_e(title)} [{_e(env["unit"])}]</text>')
-    parts.append(f'<text x="{left - 4}" y="{py(hi) + 4:.1f}" text-anchor="end">{hi:.3g}</text>')
-    parts.append(f'<text x="{left - 4}" y="{py(lo) + 4:.1f}" text-anchor="end">{lo:.3g}</text>')
-    parts.append("</svg>")
-    return "".join(parts)
-
-
-def exceedances(session: Session, study: StudyRow) -> list[dict[str, Any]]:
-    """Every assessed check of the study that reached a level, worst first."""
-    rows = session.scalars(
-        select(CheckRow).where(CheckRow.study_id == study.id, CheckRow.level.is_not(None))
-    ).all()
-    sections = {s["section_id"]: s for s in views.section_rows(study)}
-    out = []
-    for c in rows:
-        sec = sections.get(c.section_id, {})
-        out.append(
-            {
-                "section_id": c.section_id,
-                "chainage_m": c.chainage_m,
-                "length_m": (sec.get("end_m", 0.0) - sec.get("start_m", 0.0)) if sec else None,
-                "quantity": c.quantity,
-                "value": c.value,
-                "unit": c.unit,
-                "level": c.level,
-                "run": study.runs[c.run_index or 0].get("label") or "",
-            }
+        body.append(
+            f'<line x1="{px(x):.1f}" y1="{plot_bottom}" x2="{px(x):.1f}" y2="{plot_bottom + 3}" '
+            'stroke="#444"/>'
+            f'<text class="tick" x="{px(x):.1f}" y="{tick_y}" text-anchor="middle">{km(x)}</text>'
         )
-    out.sort(key=lambda e: (-checks.LEVELS.index(e["level"]), e["chainage_m"] or 0.0))
-    return out
+    body.append(f'<text x="{left}" y="13">{_e(label)} [{_e(unit)}]</text>')
+    body.append(f'<text x="{left - 4}" y="{py(hi) + 4:.1f}" text-anchor="end">{hi:.3g}</text>')
+    body.append(f'<text x="{left - 4}" y="{py(lo) + 4:.1f}" text-anchor="end">{lo:.3g}</text>')
+    # the legend: one entry per drawn run, then per level with a limit line, wrapped in rows
+    entries = [
+        ("legend-run", f'data-run="{i}"', colour, "", run_name(study, i))
+        for i, colour in drawn_runs
+    ] + [
+        (
+            "legend-limit",
+            f'data-level="{lv}"',
+            LIMIT_STROKES[lv],
+            ' stroke-dasharray="5 3"',
+            f"{lv.replace('_', ' ')} limit",
+        )
+        for lv in checks.LEVELS
+        if any(s[0] == lv for s in limits)
+    ]
+    x, y = float(left), tick_y + 20
+    for cls, attr, colour, dash, text in entries:
+        span = 26 + 0.62 * FONT_PX * len(text) + 16  # swatch, text (about 0.6 em a glyph), gap
+        if x + span > width - right and x > left:
+            x, y = float(left), y + 16
+        body.append(
+            f'<g class="{cls}" {attr}><line x1="{x:.1f}" y1="{y - 4}" x2="{x + 20:.1f}" '
+            f'y2="{y - 4}" stroke="{colour}" stroke-width="2"{dash}/>'
+            f'<text x="{x + 26:.1f}" y="{y}">{_e(text)}</text></g>'
+        )
+        x += span
+    total = int(y + 8)
+    return (
+        f'<svg width="{width}" height="{total}" '
+        f'viewBox="0 0 {width} {total}" role="img" aria-label="{_e(label)} [{_e(unit)}]">'
+        + "".join(body)
+        + "</svg>"
+    )
 
 
 def render(session: Session, study: StudyRow) -> str:
@@ -164,11 +352,12 @@ def render(session: Session, study: StudyRow) -> str:
         [
             km(e["chainage_m"]) if e["chainage_m"] is not None else "?",
             e["section_id"],
-            f"{e['length_m']:.0f} m" if e["length_m"] is not None else "",
-            e["quantity"],
+            length_text(e),
+            e["label"],
             f"{e['value']:.4g} {e['unit']}" if e["value"] is not None else "n/a",
-            _Raw(f'<td class="lv-{_e(e["level"])}">{_e(e["level"])}</td>'),
-            e["run"],
+            f"{e['limit']:.4g} {e['unit']}" if e["limit"] is not None else "",
+            _Raw(f'<td class="lv-{_e(e["level"])}">{_e(e["level"].replace("_", " "))}</td>'),
+            run_name(study, e["run_index"]),
         ]
         for e in exc
     ]
@@ -180,10 +369,16 @@ def render(session: Session, study: StudyRow) -> str:
             km(s["end_m"]),
             _Raw('<td class="na">not assessed</td>')
             if not s["assessed"]
-            else _Raw(f'<td class="lv-{_e(s["worst_level"])}">{_e(s["worst_level"] or "ok")}</td>'),
+            else _Raw(
+                f'<td class="lv-{_e(s["worst_level"])}">'
+                f"{_e((s['worst_level'] or 'ok').replace('_', ' '))}</td>"
+            ),
         ]
         for s in sections
     ]
+    strips = list(STRIP_QUANTITIES) + sorted(
+        {e["quantity"] for e in exc if e["quantity"] in views.ENVELOPES} - set(STRIP_QUANTITIES)
+    )
     title = f"Study {study.id}: line {study.line_id}"
     return "".join(
         [
@@ -196,14 +391,20 @@ def render(session: Session, study: StudyRow) -> str:
             "<h2>Runs</h2>",
             _table(["run", "train", "speed (km/h)"], runs),
             "<h2>Exceedances</h2>",
-            _table(["chainage", "section", "length", "quantity", "peak", "level", "run"], exc_rows)
+            "<p>Length: the stretch of the section where the run's per-sleeper envelope "
+            "reaches the level's limit (each sleeper counts for half the bay either side).</p>"
+            if exc_rows
+            else "",
+            _table(
+                ["chainage", "section", "length", "quantity", "peak", "limit", "level", "run"],
+                exc_rows,
+            )
             if exc_rows
             else "<p>No assessed section reached a limit.</p>",
             "<h2>Sections</h2>",
             _table(["section", "label", "from", "to", "worst level"], sec_rows),
             "<h2>Strip chart</h2>",
-            _strip(study, sections, "wheel_rail_force_kN", "peak wheel-rail force"),
-            _strip(study, sections, "rail_deflection_mm", "rail deflection"),
+            *(_strip(session, study, sections, q) for q in strips),
             "</body></html>",
         ]
     )
