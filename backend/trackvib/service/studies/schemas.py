@@ -232,6 +232,13 @@ class EnvelopeOut(BaseModel):
     runs: list[EnvelopeRunOut]
 
 
+class ReportLinkOut(BaseModel):
+    url: str = Field(
+        ..., description="The report's path with its read-only key: opens with no header"
+    )
+    expires_at: datetime | None = Field(None, description="When the key expires (null: no key)")
+
+
 class HistoryItemOut(BaseModel):
     study_id: int
     label: str | None

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 from fastapi import APIRouter, HTTPException, Path, Query
-from fastapi.responses import HTMLResponse
 from sqlalchemy import func, select
 
 from trackvib.service import audit, crud
@@ -26,7 +25,7 @@ from trackvib.service.jobs import lifecycle
 from trackvib.service.jobs.lifecycle import FINAL, JobStatus
 from trackvib.service.models import LineRow, StudyRow
 from trackvib.service.schemas import ErrorOut, Page
-from trackvib.service.studies import create, report, settle, views
+from trackvib.service.studies import create, settle, views
 from trackvib.service.studies.schemas import (
     EnvelopeOut,
     EstimateOut,
@@ -187,16 +186,6 @@ def study_envelope(study_id: StudyId, session: SessionDep, quantity: QuantityNam
             "unknown_quantity",
         )
     return views.envelope(_study(session, study_id), quantity)
-
-
-@router.get(
-    "/{study_id}/report",
-    responses={**ERRORS, 200: {"content": {"text/html": {}}, "description": "The report"}},
-    summary="A printable HTML report: inputs, limit set, exceedances, strip chart",
-)
-def study_report(study_id: StudyId, session: SessionDep) -> HTMLResponse:
-    study = _study(session, study_id)
-    return HTMLResponse(report.render(session, study))
 
 
 @router.post(
