@@ -171,7 +171,7 @@ export const api = {
   studySections: (id) => request('GET', `/studies/${enc(id)}/sections`),
   studyEnvelope: (id, quantity) => request('GET', `/studies/${enc(id)}/envelope${qs({ quantity })}`),
   cancelStudy: (id) => request('POST', `/studies/${enc(id)}/cancel`),
-  studyReport: (id) => requestBlob(`/studies/${enc(id)}/report`),
+  studyReportLink: (id) => request('GET', `/studies/${enc(id)}/report-link`),
   deleteStudy: (id) => request('DELETE', `/studies/${enc(id)}`),
   // settlement forecast and maintenance plan (issue 13)
   forecastStudy: (id) => request('GET', `/studies/${enc(id)}`),

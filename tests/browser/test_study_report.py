@@ -49,7 +49,8 @@ TICKS_INSIDE = """() => [...document.querySelectorAll('svg')].map((svg) => {
     const vb = svg.viewBox.baseVal;
     return [...svg.querySelectorAll('text.tick')].map((t) => {
         const b = t.getBBox();
-        return {text: t.textContent, left: b.x, right: b.x + b.width, min: vb.x, max: vb.x + vb.width};
+        return {text: t.textContent, left: b.x, right: b.x + b.width,
+                min: vb.x, max: vb.x + vb.width};
     });
 })"""
 

@@ -121,6 +121,10 @@ def test_alembic_upgrade_downgrade_upgrade(tmp_path):
     with sqlite3.connect(db) as con:
         fks = con.execute("PRAGMA foreign_key_list(forecasts)").fetchall()
         assert {(f[2], f[6]) for f in fks} == {("studies", "CASCADE")}
+    assert {"archived_at", "archived_by"} <= _columns(db, "lines")
+    _run([*alembic, "downgrade", "0010_forecasts"], db)  # 0011_line_archive down: 2 columns
+    assert _tables(db) == TABLES and not {"archived_at", "archived_by"} & _columns(db, "lines")
+    _run([*alembic, "upgrade", "head"], db)
     _run([*alembic, "downgrade", "base"], db)
     assert _tables(db) == set()
     _run([*alembic, "upgrade", "head"], db)

@@ -83,6 +83,9 @@ class LineOut(BaseModel):
     updated_at: datetime = Field(..., description="When this version was saved")
     created_by: str | None = Field(None, description="Who created the line")
     recordings: int = Field(0, description="Recordings of the line (all versions)")
+    archived: bool = Field(False, description="Archived: hidden from the list, no new study")
+    archived_at: datetime | None = Field(None, description="When it was archived (null: not)")
+    archived_by: str | None = Field(None, description="Who archived it")
 
 
 class LineVersionItem(BaseModel):

@@ -9,8 +9,9 @@ from typing import Any
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from trackvib.service import solver_adapter
-from trackvib.service.models import LineRow, LineVersionRow, RecordingRow
+from trackvib.service import audit, solver_adapter
+from trackvib.service.errors import RefusalError, refusal
+from trackvib.service.models import LineRow, LineVersionRow, RecordingRow, utcnow
 
 
 @dataclass(frozen=True)
@@ -106,10 +107,57 @@ def list_versions(session: Session, line_id: str) -> list[LineVersionRow]:
     )
 
 
-def list_lines(session: Session, limit: int, offset: int) -> tuple[list[LineRow], int]:
-    total = session.scalar(select(func.count()).select_from(LineRow)) or 0
-    rows = session.scalars(select(LineRow).order_by(LineRow.id).limit(limit).offset(offset))
+def list_lines(
+    session: Session, limit: int, offset: int, include_archived: bool = False
+) -> tuple[list[LineRow], int]:
+    """A page of lines by id and their total; archived ones only with ``include_archived``."""
+    q = select(LineRow)
+    if not include_archived:
+        q = q.where(LineRow.archived_at.is_(None))
+    total = session.scalar(select(func.count()).select_from(q.subquery())) or 0
+    rows = session.scalars(q.order_by(LineRow.id).limit(limit).offset(offset))
     return list(rows), total
+
+
+def archive_state(line: LineRow) -> dict[str, Any]:
+    """What an audit event keeps of a line's archiving (before/after)."""
+    return {
+        "id": line.id,
+        "archived": line.archived_at is not None,
+        "archived_at": line.archived_at.isoformat() if line.archived_at else None,
+        "archived_by": line.archived_by,
+    }
+
+
+def set_archived(session: Session, line: LineRow, archived: bool, user: str) -> None:
+    """Archive (or bring back) a line, with its audit event; nothing when it already is so.
+    Not committed."""
+    if (line.archived_at is not None) == archived:
+        return
+    before = archive_state(line)
+    line.archived_at, line.archived_by = (utcnow(), user) if archived else (None, None)
+    session.flush()
+    action = "line.archive" if archived else "line.unarchive"
+    audit.record(session, user, action, "line", line.id, before=before, after=archive_state(line))
+
+
+def archived_refusal(line: LineRow, loc: list[str | int]) -> RefusalError:
+    """The 409 for a study or a change of an archived line, naming the way out."""
+    when = line.archived_at.strftime("%Y-%m-%d %H:%M UTC") if line.archived_at else "?"
+    return refusal(
+        409,
+        f"line {line.id!r} is archived (by {line.archived_by or '?'} on {when}): an admin can "
+        f"unarchive it (POST /api/v1/lines/{line.id}/unarchive) first",
+        loc,
+        "line_archived",
+    )
+
+
+def refuse_archived(session: Session, line_id: str, loc: list[str | int]) -> None:
+    """Raise the 409 of ``archived_refusal`` when ``line_id`` is an archived line."""
+    line = get_line(session, line_id)
+    if line is not None and line.archived_at is not None:
+        raise archived_refusal(line, loc)
 
 
 def recording_counts(session: Session, line_ids: list[str]) -> dict[str, int]:
@@ -175,4 +223,7 @@ def line_out(line: LineRow, ver: LineVersionRow, recordings: int) -> dict[str, A
         "updated_at": ver.created_at,
         "created_by": line.created_by,
         "recordings": recordings,
+        "archived": line.archived_at is not None,
+        "archived_at": line.archived_at,
+        "archived_by": line.archived_by,
     }

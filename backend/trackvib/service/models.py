@@ -351,6 +351,9 @@ class LineRow(Base):
     created_by: Mapped[str | None] = mapped_column(String(100))
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow, onupdate=utcnow)
+    # archived (by an admin): left out of the default list, no study nor change; null: in use
+    archived_at: Mapped[datetime | None] = mapped_column(UtcDateTime())
+    archived_by: Mapped[str | None] = mapped_column(String(100))
 
 
 class LineVersionRow(Base):

@@ -1,7 +1,7 @@
 // Studies: #/studies/new?line=L1 (the form) and #/studies/{id} (its progress, polled while it
 // runs, with a link to the line view that shows its results).
 import { api, items } from '../api.js';
-import { el, clear, errorBox, loading, reloadRoute, jobsActive, toast, levelBadge } from '../ui.js';
+import { el, clear, errorBox, loading, reloadRoute, jobsActive, toast, levelBadge, fmtTime } from '../ui.js';
 import { can, needsRoleNote } from '../auth.js';
 import { studyFormView } from '../components/study/studyForm.js';
 import { studyProgress } from '../components/study/studyProgress.js';
@@ -50,20 +50,24 @@ async function renderProgress(main, id) {
   const result = el('div');
   main.append(el('div.page-head', el('div', el('h1', `Study ${id}`), head), actions), el('div.panel', { 'data-testid': 'study-panel' }, prog, result));
   const act = async (fn, done) => { try { await fn(); toast(done); } catch (err) { toast(err.message, true); } };
-  async function openReport() {
-    // the report needs the Bearer header: fetch it, then open it from a blob URL
-    const tab = window.open('', '_blank');
-    try {
-      const blob = await api.studyReport(id);
-      const url = URL.createObjectURL(blob);
-      if (tab) tab.location.href = url; else window.location.assign(url);
-      setTimeout(() => URL.revokeObjectURL(url), 60000);
-    } catch (err) { if (tab) tab.close(); toast(err.message, true); }
+  // the report opens at a plain link in a new tab: its read-only key (GET /studies/{id}/report-link)
+  // stands in for the Bearer header, which a new tab does not send; bookmarkable until it expires
+  let reportLink = null;
+  let reportAsked = false;
+  function askReportLink(s) {
+    if (reportAsked) return;
+    reportAsked = true;
+    api.studyReportLink(id).then((l) => { reportLink = l; if (!stopped) drawActions(s); })
+      .catch((err) => { reportAsked = false; toast(`The report link could not be made: ${err.message}`, true); });
   }
   function drawActions(s) {
     const active = isStudyActive(s);
+    if (!active) askReportLink(s);
     clear(actions).append(
-      !active ? el('button', { type: 'button', 'data-testid': 'study-report', onclick: openReport }, 'Printable report') : null,
+      !active && reportLink ? el('a.btn', {
+        href: reportLink.url, target: '_blank', rel: 'noopener', 'data-testid': 'study-report',
+        title: reportLink.expires_at ? `read-only link, valid until ${fmtTime(reportLink.expires_at)}` : 'the report',
+      }, 'Printable report') : null,
       s.status === 'succeeded' && can('submit') ? el('a.btn', { href: `#/studies/${encodeURIComponent(id)}/forecast`, 'data-testid': 'study-forecast' }, 'Settlement forecast…') : null,
       active && can('cancel') ? el('button.danger', { type: 'button', 'data-testid': 'study-cancel', onclick: () => act(() => api.cancelStudy(id), `Cancel requested for study ${id}`) }, 'Cancel study') : null,
       !active && can('deleteJob') ? el('button.danger', {

@@ -8,7 +8,7 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
-from trackvib.service import crud, solver_adapter
+from trackvib.service import crud, lines, solver_adapter
 from trackvib.service.errors import RefusalError, detail_item
 from trackvib.service.models import LimitSetRow, StudyRow
 from trackvib.service.request_checks import check_scenario, limit_set_or_422
@@ -40,7 +40,8 @@ def run_label(run: dict[str, Any]) -> str:
 
 
 def plan(session: Session, body: StudyCreate, settings) -> Planned:
-    """Everything a study needs, checked; raises a 404/422 naming the field at fault."""
+    """Everything a study needs, checked; raises a 404/409/422 naming the field at fault."""
+    lines.refuse_archived(session, body.line_id, ["body", "line_id"])
     line = inputs.line_version(session, body.line_id, body.line_version)
     recording = None
     if body.recording_id is not None:

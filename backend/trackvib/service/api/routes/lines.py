@@ -1,4 +1,5 @@
-"""Lines: create, read, list, replace (a new version; earlier versions stay readable)."""
+"""Lines: create, read, list, replace (a new version; earlier versions stay readable), archive
+and unarchive (admin)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from trackvib.service import audit, lines
 from trackvib.service.api.deps import (
     AS_VIEWER,
     MAX_INT,
+    AdminDep,
     EngineerDep,
     PageDep,
     SessionDep,
@@ -54,8 +56,14 @@ def _out(session, row: LineRow, version: int | None = None) -> LineOut:
 
 
 @router.get("", response_model=Page[LineOut], summary="Lines, by id (each at its latest version)")
-def list_lines(session: SessionDep, page: PageDep) -> dict:
-    rows, total = lines.list_lines(session, page.limit, page.offset)
+def list_lines(
+    session: SessionDep,
+    page: PageDep,
+    include_archived: Annotated[
+        bool, Query(description="Also list the archived lines (default: only those in use)")
+    ] = False,
+) -> dict:
+    rows, total = lines.list_lines(session, page.limit, page.offset, include_archived)
     counts = lines.recording_counts(session, [r.id for r in rows])
     items = []
     for r in rows:
@@ -147,6 +155,8 @@ def replace_line(
             ["body", "id"],
             "id_mismatch",
         )
+    if row.archived_at is not None:
+        raise lines.archived_refusal(row, ["path", "line_id"])
     track, sections = _checked(body)
     old = lines.get_version(session, row.id, row.version)
     before = lines.line_state(row, old) if old is not None else None
@@ -171,5 +181,31 @@ def replace_line(
         before=before,
         after=lines.line_state(row, ver),
     )
+    session.commit()
+    return _out(session, row)
+
+
+@router.post(
+    "/{line_id}/archive",
+    response_model=LineOut,
+    responses=ERRORS,
+    summary="Archive a line (admin, audited): hidden from the list, no new study nor change",
+)
+def archive_line(line_id: LineId, session: SessionDep, principal: AdminDep) -> LineOut:
+    row = get_line_or_404(session, line_id)
+    lines.set_archived(session, row, True, principal.name)
+    session.commit()
+    return _out(session, row)
+
+
+@router.post(
+    "/{line_id}/unarchive",
+    response_model=LineOut,
+    responses=ERRORS,
+    summary="Bring an archived line back into use (admin, audited)",
+)
+def unarchive_line(line_id: LineId, session: SessionDep, principal: AdminDep) -> LineOut:
+    row = get_line_or_404(session, line_id)
+    lines.set_archived(session, row, False, principal.name)
     session.commit()
     return _out(session, row)
