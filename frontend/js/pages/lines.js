@@ -1,7 +1,7 @@
 // Lines: the list; with ?line=L1 that line's editor (a new version), its versions and its
 // recordings (upload, list, the geometry quality per 200 m of ?recording=ID, else the newest);
 // with ?new=1 the editor of a new line.
-import { api, items } from '../api.js';
+import { api, items, qs as qsOf } from '../api.js';
 import { el, clear, errorBox, loading, reloadRoute, toast, levelBadge, statusBadge, fmtTime } from '../ui.js';
 import { can, needsRoleNote } from '../auth.js';
 import { lineList, versionsList, sectionsTable } from '../components/lines/lineList.js';
@@ -16,13 +16,28 @@ export async function render(main, params) {
     el('div', el('h1', 'Lines'), el('div.sub', 'A line is kilometres of track with sections at fixed chainages (km+m). Each save is a new version; results keep the version they ran on.')),
     el('div.actions', can('submit') ? el('a.btn.primary', { href: '#/lines?new=1', 'data-testid': 'new-line' }, '+ New line') : null)));
   const listBox = el('div', loading('Loading lines…'));
-  main.appendChild(el('div.panel', el('h2', 'All lines'), listBox));
+  // archived lines are listed only on request (?archived=1: GET /lines?include_archived=true)
+  const showArchived = params.archived === '1';
+  const listQuery = { limit: 200, include_archived: showArchived ? 'true' : undefined };
+  const toggleHref = (on) => `#/lines${qsOf({ ...params, archived: on ? '1' : undefined })}`;
+  main.appendChild(el('div.panel', el('h2', 'All lines'),
+    el('label.small', { style: { display: 'block', marginBottom: '6px' } },
+      el('input', { type: 'checkbox', 'data-testid': 'lines-show-archived', checked: showArchived, onchange: (ev) => { location.hash = toggleHref(ev.target.checked); } }),
+      ' show archived lines'),
+    listBox));
   let lines;
-  try { lines = items(await api.lines({ limit: 200 })); } catch (err) {
+  try { lines = items(await api.lines(listQuery)); } catch (err) {
     clear(listBox).appendChild(errorBox(err, 'Could not load the lines (GET /api/v1/lines)', reloadRoute));
     return null;
   }
-  clear(listBox).appendChild(lineList(lines, lineId));
+  const setArchived = async (l, on) => {
+    if (on && !window.confirm(`Archive line ${l.id} (${l.name})? It leaves the list and takes no new study nor change until an admin unarchives it; its studies and recordings stay.`)) return;
+    try { await (on ? api.archiveLine(l.id) : api.unarchiveLine(l.id)); } catch (err) { toast(err.message, true); return; }
+    toast(`Line ${l.id} ${on ? 'archived' : 'back in use'}`);
+    reloadRoute();
+  };
+  const archive = can('archiveLine') ? { onArchive: (l) => setArchived(l, true), onUnarchive: (l) => setArchived(l, false) } : null;
+  clear(listBox).appendChild(lineList(lines, lineId, archive));
 
   let tracks = [];
   let limitSets = [];
@@ -53,9 +68,12 @@ export async function render(main, params) {
       el('div.sub', `version ${line.version} · ${formatRange(line.start_m, line.end_m)} · ${(line.sections || []).length} sections`)),
     el('div.actions',
       el('a.btn', { href: `#/lines/${encodeURIComponent(line.id)}`, 'data-testid': 'open-line-view' }, 'Strip chart'),
-      can('submit') ? el('a.btn', { href: `#/studies/new?line=${encodeURIComponent(line.id)}`, 'data-testid': 'new-study' }, 'New study…') : null)));
+      can('submit') && !line.archived ? el('a.btn', { href: `#/studies/new?line=${encodeURIComponent(line.id)}`, 'data-testid': 'new-study' }, 'New study…') : null)));
 
-  if (can('submit')) {
+  if (line.archived) {
+    main.appendChild(el('p.hint', { 'data-testid': 'line-archived-note' }, `Line ${line.id} is archived${line.archived_by ? ` by ${line.archived_by}` : ''} (${fmtTime(line.archived_at)}): it takes no new study nor change until an admin unarchives it.`));
+    main.appendChild(el('div.panel', el('h2', `Sections (version ${line.version})`), sectionsTable(line)));
+  } else if (can('submit')) {
     main.appendChild(lineEditor({ line, tracks, save: (body) => api.replaceLine(line.id, body), onSaved: () => reloadRoute() }));
   } else {
     main.appendChild(el('div.panel', el('h2', `Sections (version ${line.version})`), sectionsTable(line), el('p.hint', needsRoleNote('Editing a line', 'submit'))));
@@ -84,7 +102,7 @@ export async function render(main, params) {
       history.replaceState(null, '', `#/lines?line=${encodeURIComponent(line.id)}&recording=${rec.id}`);
       try { recs = items(await api.recordings(line.id)); } catch { recs = [rec, ...recs]; }
       recPanel.setList(recs, rec.id);
-      api.lines({ limit: 200 }).then((l) => clear(listBox).appendChild(lineList(items(l), line.id))).catch(() => {});
+      api.lines(listQuery).then((l) => clear(listBox).appendChild(lineList(items(l), line.id, archive))).catch(() => {});
       await showQuality(rec.id);
     },
     onDelete: async (r) => {

@@ -16,6 +16,7 @@ export const ACTION_ROLES = Object.freeze({
   recheck: 'engineer', // POST /jobs/{id}/recheck
   editLimits: 'admin',
   deleteJob: 'admin',
+  archiveLine: 'admin', // POST /lines/{id}/archive and /unarchive
   manageUsers: 'admin',
   viewAudit: 'admin', // GET /audit
 });
