@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import pytest
 
+from helpers import wait_for
+
 from .test_dashboard import shot
-from .test_study_form import SOFT, _finish
+from .test_study_form import SOFT
 
 pytestmark = pytest.mark.browser
 
@@ -65,12 +67,18 @@ def test_report_link_opens_in_a_new_tab_and_without_login(page, server, browser,
             "from_m": 0,
             "to_m": 120,
             "label": "report",
-            "runs": [{"vehicle": "manchester-coach", "speed_kmh": 60}],
+            "runs": [{"vehicle": "manchester-coach", "speed_kmh": 120}],
         },
     )
     assert r.status_code == 202, r.text
     sid = r.json()["id"]
-    _finish(server, f"/studies/{sid}")
+    final = ("succeeded", "failed", "cancelled")
+    wait_for(
+        f"study {sid}",
+        lambda: server.api.get(f"/studies/{sid}").json()["status"] in final,
+        timeout=1200,  # a loaded 2-core box: the deadline only bounds a hung study
+    )
+    assert server.api.get(f"/studies/{sid}").json()["status"] == "succeeded"
 
     # what the report must say, from the API: every assessed check at a level, its length
     specs = {q["name"]: q for q in server.api.get("/quantities").json()["items"]}

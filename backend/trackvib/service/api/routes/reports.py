@@ -4,6 +4,7 @@ header, or in a plain browser tab with the read-only key of ``GET /studies/{id}/
 
 from __future__ import annotations
 
+import html
 from datetime import timedelta
 from typing import Annotated
 
@@ -44,7 +45,7 @@ def _refusal_page(study_id: int, err: AuthError) -> HTMLResponse:
     """The 401 a browser tab gets: what went wrong and where a new link comes from."""
     body = (
         "<!doctype html><html lang='en'><head><meta charset='utf-8'><title>Report link"
-        f"</title></head><body><h1>Study {study_id}: report</h1><p>{report.html.escape(str(err))}"
+        f"</title></head><body><h1>Study {study_id}: report</h1><p>{html.escape(str(err))}"
         f' ({err.code}). Open <a href="/#/studies/{study_id}">study {study_id} in the '
         "dashboard</a> (log in if asked) for a new report link.</p></body></html>"
     )
