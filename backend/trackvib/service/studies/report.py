@@ -82,8 +82,14 @@ def run_name(study: StudyRow, r: int) -> str:
     run = study.runs[r]
     vehicle = run["vehicle"] if isinstance(run["vehicle"], str) else "custom vehicle"
     label = run.get("label") or ""
-    what = f"{vehicle}, {run['speed_kmh']:g} km/h"
-    return f"run {r + 1}: {label} ({what})" if label else f"run {r + 1}: {what}"
+    speed = f"{run['speed_kmh']:g} km/h"
+    if label and vehicle in label and speed in label:  # the default label says it all
+        return f"run {r + 1}: {label}"
+    return (
+        f"run {r + 1}: {label} ({vehicle}, {speed})"
+        if label
+        else f"run {r + 1}: {vehicle}, {speed}"
+    )
 
 
 def exceedance_stretch(
