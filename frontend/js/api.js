@@ -157,6 +157,8 @@ export const api = {
   lineVersions: (id) => request('GET', `/lines/${enc(id)}/versions`),
   createLine: (body) => request('POST', '/lines', body),
   replaceLine: (id, body) => request('PUT', `/lines/${enc(id)}`, body),
+  archiveLine: (id) => request('POST', `/lines/${enc(id)}/archive`),
+  unarchiveLine: (id) => request('POST', `/lines/${enc(id)}/unarchive`),
   recordings: (lineId) => request('GET', `/lines/${enc(lineId)}/recordings`),
   recording: (rid) => request('GET', `/recordings/${enc(rid)}`),
   profile: (rid) => request('GET', `/recordings/${enc(rid)}/profile`),
@@ -173,7 +175,7 @@ export const api = {
   studySectionsCsv: (id) => requestBlob(`/studies/${enc(id)}/sections.csv`),
   studyEnvelope: (id, quantity) => request('GET', `/studies/${enc(id)}/envelope${qs({ quantity })}`),
   cancelStudy: (id) => request('POST', `/studies/${enc(id)}/cancel`),
-  studyReport: (id) => requestBlob(`/studies/${enc(id)}/report`),
+  studyReportLink: (id) => request('GET', `/studies/${enc(id)}/report-link`),
   deleteStudy: (id) => request('DELETE', `/studies/${enc(id)}`),
   // settlement forecast and maintenance plan (issue 13)
   forecastStudy: (id) => request('GET', `/studies/${enc(id)}`),

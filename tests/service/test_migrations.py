@@ -121,8 +121,13 @@ def test_alembic_upgrade_downgrade_upgrade(tmp_path):
     with sqlite3.connect(db) as con:
         fks = con.execute("PRAGMA foreign_key_list(forecasts)").fetchall()
         assert {(f[2], f[6]) for f in fks} == {("studies", "CASCADE")}
+    assert {"archived_at", "archived_by"} <= _columns(db, "lines")
+    _run([*alembic, "downgrade", "0012_recording_sign"], db)  # 0013_line_archive down: 2 columns
+    assert not {"archived_at", "archived_by"} & _columns(db, "lines")
+    _run([*alembic, "upgrade", "head"], db)
     # 0011_recording_alerts down: recording_id goes, job_id is required again; and up
     _run([*alembic, "downgrade", "0010_forecasts"], db)
+    assert _tables(db) == TABLES
     for table in ("checks", "alerts"):
         assert "recording_id" not in _columns(db, table)
         with sqlite3.connect(db) as con:
