@@ -39,6 +39,16 @@ class UserIn(BaseModel):
     )
 
 
+class RoleIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    role: Role = Field(description="One of GET /roles")
+
+
+class RolesOut(BaseModel):
+    items: list[str] = Field(description="The roles, lowest first; each can do all before it")
+
+
 class UserOut(BaseModel):
     model_config = ConfigDict(from_attributes=True)
 

@@ -115,6 +115,37 @@ def disable_user(session: Session, name: str, *, by: str | None = None) -> UserR
     return row
 
 
+def enable_user(session: Session, name: str, *, by: str | None = None) -> UserRow:
+    """Let a disabled user's tokens work again (audited only when it changes anything)."""
+    row = get_user(session, name)
+    if row is None:
+        raise AuthError("not_found", f"user {name!r} not found")
+    if row.disabled:
+        before = user_state(row)
+        row.disabled = False
+        session.flush()
+        audit.record(
+            session, by, "user.enable", "user", row.name, before=before, after=user_state(row)
+        )
+    return row
+
+
+def set_role(session: Session, name: str, role: str, *, by: str | None = None) -> UserRow:
+    """Give a user another role (audited when it changes). Their tokens keep at most it."""
+    _check_role(role)
+    row = get_user(session, name)
+    if row is None:
+        raise AuthError("not_found", f"user {name!r} not found")
+    if row.role != role:
+        before = user_state(row)
+        row.role = role
+        session.flush()
+        audit.record(
+            session, by, "user.role", "user", row.name, before=before, after=user_state(row)
+        )
+    return row
+
+
 def create_token(
     session: Session,
     user: UserRow,

@@ -16,7 +16,14 @@ from trackvib.service.api.deps import (
     not_found,
 )
 from trackvib.service.auth import store
-from trackvib.service.auth.schemas import TokenCreated, TokenIn, TokenOut, UserIn, UserOut
+from trackvib.service.auth.schemas import (
+    RoleIn,
+    TokenCreated,
+    TokenIn,
+    TokenOut,
+    UserIn,
+    UserOut,
+)
 from trackvib.service.models import TokenRow, UserRow
 from trackvib.service.schemas import ErrorOut, Page
 
@@ -78,6 +85,40 @@ def disable_user(name: UserName, session: SessionDep, principal: AdminDep) -> Us
         raise error(409, "you cannot disable yourself", ["path", "name"], "self_disable")
     try:
         row = store.disable_user(session, name, by=principal.name)
+    except store.AuthError:
+        raise not_found("user", repr(name), ["path", "name"]) from None
+    session.commit()
+    return user_out(row)
+
+
+@router.post(
+    "/users/{name}/enable",
+    response_model=UserOut,
+    responses=ERRORS,
+    summary="Enable a disabled user: their tokens that are not revoked or expired work again",
+)
+def enable_user(name: UserName, session: SessionDep, principal: AdminDep) -> UserOut:
+    try:
+        row = store.enable_user(session, name, by=principal.name)
+    except store.AuthError:
+        raise not_found("user", repr(name), ["path", "name"]) from None
+    session.commit()
+    return user_out(row)
+
+
+@router.post(
+    "/users/{name}/role",
+    response_model=UserOut,
+    responses=ERRORS,
+    summary="Change a user's role; each of their tokens keeps at most the new role",
+)
+def set_user_role(
+    name: UserName, body: RoleIn, session: SessionDep, principal: AdminDep
+) -> UserOut:
+    if principal.user_id is not None and name == principal.name and body.role != principal.role:
+        raise error(409, "you cannot change your own role", ["path", "name"], "self_role")
+    try:
+        row = store.set_role(session, name, body.role, by=principal.name)
     except store.AuthError:
         raise not_found("user", repr(name), ["path", "name"]) from None
     session.commit()
