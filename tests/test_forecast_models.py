@@ -126,3 +126,17 @@ def test_li_selig_warns_above_static_strength():
     assert warn and "1 sleeper" in warn[0]
     assert m.check(np.array([[50.0]]), m.params()) == []
     assert math.isclose(m.load_exponent(m.params()), 2.0 / 0.16)
+
+
+# a file or module path among what the dashboard shows as sources (issue 18, item 15)
+_FILE_PATH = re.compile(r"(\w+/)+\w+\.(py|js|json|md)\b|backend/|\.py\b")
+
+
+def test_sources_cite_documents_not_files():
+    """Every source GET /forecast-models serves (the model's and each parameter's) names a
+    document, never a file of some code base."""
+    for spec in models_to_dict()["items"]:
+        texts = list(spec["sources"]) + [p["source"] for p in spec["parameters"]]
+        assert texts, spec["name"]
+        for text in texts:
+            assert not _FILE_PATH.search(text), f"{spec['name']}: {text}"

@@ -483,3 +483,18 @@ def test_deleting_the_study_deletes_its_forecasts(world, li_selig):
     assert c.get(f"/forecasts/{li_selig['id']}").status_code == 404
     assert c.get("/forecasts", params={"study_id": study["id"]}).json()["total"] == 0
     assert c.get(f"/lines/{LINE_ID}/plan").json()["items"] == []
+
+
+def test_plan_ordering_is_said_in_words_in_the_key_order():
+    """The order line the plan page shows (GET /lines/{id}/plan "ordering") is words, no field
+    names nor "null", and names the levels in the order the sort key uses them."""
+    from trackvib.service import checks
+    from trackvib.service.forecasts import PLAN_LEVEL, plan_ordering
+
+    text = plan_ordering()
+    assert "_" not in text and "null" not in text, text
+    order = [PLAN_LEVEL, *[lv for lv in reversed(checks.LEVELS) if lv != PLAN_LEVEL]]
+    at = [text.index(f"{lv.replace('_', ' ')} date") for lv in order]
+    assert at == sorted(at), text
+    assert text.index("chainage") > at[-1], text
+    assert "does not reach a level" in text, text  # what becomes of a section without a date

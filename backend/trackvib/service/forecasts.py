@@ -438,11 +438,26 @@ def plan(session: Session, line_id: str) -> list[dict[str, Any]]:
 PLAN_LEVEL = "intervention"  # the level the plan orders by (issue 13: "earliest intervention")
 
 
+def _plan_order() -> list[str]:
+    """The levels the plan sorts by: the intervention date, then the other levels' dates from
+    the most severe down."""
+    return [PLAN_LEVEL, *[lv for lv in reversed(checks.LEVELS) if lv != PLAN_LEVEL]]
+
+
+def plan_ordering() -> str:
+    """The plan's order in words (GET /lines/{id}/plan "ordering"), from the sort key's list."""
+    first, *rest = [lv.replace("_", " ") for lv in _plan_order()]
+    then = ", then ".join(f"the earliest {lv} date" for lv in rest)
+    return (
+        f"the earliest {first} date first, then {then}, then the chainage; "
+        "a section that does not reach a level within the forecast's horizon comes after "
+        "those that do"
+    )
+
+
 def _plan_key(item: dict[str, Any]) -> tuple:
-    # the intervention date, then the other levels' dates from the most severe down
-    order = [PLAN_LEVEL, *[lv for lv in reversed(checks.LEVELS) if lv != PLAN_LEVEL]]
     key: list[Any] = []
-    for lv in order:
+    for lv in _plan_order():
         d = item.get(f"{lv}_date")
         key += [d is None, d or ""]
     return (*key, item["start_m"])

@@ -37,7 +37,12 @@ LI_SELIG_1996 = (
 TABLE_SOURCE = (
     "Li & Selig (1996), the average a, b, m per soil type of its parameter tables "
     "(pp. 1009-1010; table numbers not checked against the paper here; the same values as the "
-    "LiSelig class of ROSE, Deltares, rose/model/accumulation_model.py)"
+    "Li & Selig accumulation model of ROSE, see ROSE_DOC)"
+)
+ROSE_DOC = (
+    "ROSE, Deltares' open-source rail track degradation model (Noordam, A. and Zuada Coelho, "
+    "B.; documentation at rose-model.readthedocs.io), its Li & Selig accumulation model "
+    "(read, not copied)"
 )
 # soil type -> a (percent), b, m ; Li & Selig (1996), see TABLE_SOURCE
 SOILS: dict[str, dict[str, float]] = {
@@ -101,7 +106,7 @@ SPEC = ModelSpec(
     ),
     sources=(
         LI_SELIG_1996,
-        "ROSE (Deltares), rose/model/accumulation_model.py, LiSelig (read, not copied)",
+        ROSE_DOC,
     ),
     tables={"soils": SOILS},
     combination="equivalent cycles at the largest run pressure, k = m / b (exact)",

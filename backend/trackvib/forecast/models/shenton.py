@@ -76,8 +76,9 @@ SPEC = ModelSpec(
             "p_ref_kPa",
             200.0,
             "kPa",
-            "assumed (a 20 t axle on concrete sleepers; below the 590 kPa limit of "
-            "/work/shared/reference/parameters.md)",
+            "assumed (a 20 t axle on concrete sleepers; below the sleeper-ballast pressure "
+            "of about 590 kPa for concrete sleepers, recalled, the default limit set's "
+            "intervention level)",
             "sleeper-ballast pressure at which K1 and K2 hold",
         ),
     ),

@@ -41,10 +41,6 @@ ERRORS: dict[int | str, dict[str, Any]] = {
 StudyId = Annotated[int, Path(ge=1, le=MAX_INT, description="Study id")]
 ForecastId = Annotated[int, Path(ge=1, le=MAX_INT, description="Forecast id")]
 LineId = Annotated[str, Path(min_length=1, max_length=64, pattern=ID_PATTERN)]
-ORDERING = (
-    "earliest intervention_date first (null last), then immediate_action_date, then "
-    "alert_date (null last each), then start_m"
-)
 
 
 def _succeeded_study(session, study_id: int, loc: list[str]) -> StudyRow:
@@ -203,4 +199,4 @@ def forecast_profiles(forecast_id: ForecastId, session: SessionDep) -> dict:
 def line_plan(line_id: LineId, session: SessionDep) -> dict:
     if session.get(LineRow, line_id) is None:
         raise not_found("line", repr(line_id), ["path", "line_id"])
-    return {"line_id": line_id, "ordering": ORDERING, "items": forecasts.plan(session, line_id)}
+    return {"line_id": line_id, "ordering": forecasts.plan_ordering(), "items": forecasts.plan(session, line_id)}
