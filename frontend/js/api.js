@@ -182,6 +182,15 @@ export const api = {
   forecastProfiles: (id) => request('GET', `/forecasts/${enc(id)}/profiles`),
   forecasts: (params) => request('GET', `/forecasts${qs(params)}`),
   linePlan: (lineId) => request('GET', `/lines/${enc(lineId)}/plan`),
+  // users and tokens (admin, issue 18); the roles from their one home (GET /roles)
+  roles: () => request('GET', '/roles'),
+  users: () => request('GET', '/users?limit=500'),
+  createUser: (body) => request('POST', '/users', body),
+  setUserRole: (name, role) => request('POST', `/users/${enc(name)}/role`, { role }),
+  disableUser: (name) => request('POST', `/users/${enc(name)}/disable`),
+  enableUser: (name) => request('POST', `/users/${enc(name)}/enable`),
+  tokens: () => request('GET', '/tokens?limit=500'),
+  revokeToken: (id) => request('POST', `/tokens/${enc(id)}/revoke`),
   planLines: () => request('GET', '/lines?limit=500'),
 };
 

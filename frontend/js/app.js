@@ -16,6 +16,7 @@ import * as lineViewPage from './pages/lineView.js';
 import * as studyPage from './pages/study.js';
 import * as forecastPage from './pages/forecast.js';
 import * as planPage from './pages/plan.js';
+import * as usersPage from './pages/users.js';
 
 const routes = [
   [/^\/?$/, () => ({ redirect: '#/jobs' })],
@@ -31,6 +32,7 @@ const routes = [
   [/^\/lines\/([^/]+)$/, (m, q) => ({ page: lineViewPage, nav: 'lines', params: { ...Object.fromEntries(q), id: decodeURIComponent(m[1]) } })],
   [/^\/studies\/([^/]+)$/, (m, q) => ({ page: studyPage, nav: 'lines', params: { ...Object.fromEntries(q), id: decodeURIComponent(m[1]) } })],
   [/^\/audit$/, (m, q) => ({ page: auditPage, nav: 'audit', params: Object.fromEntries(q) })],
+  [/^\/users$/, () => ({ page: usersPage, nav: 'users', params: {} })],
   // settlement forecast and maintenance plan (issue 13)
   [/^\/studies\/([^/]+)\/forecast$/, (m) => ({ page: { render: forecastPage.renderForm }, nav: 'plan', params: { id: decodeURIComponent(m[1]) } })],
   [/^\/forecasts\/([^/]+)$/, (m) => ({ page: forecastPage, nav: 'plan', params: { id: decodeURIComponent(m[1]) } })],
@@ -38,7 +40,7 @@ const routes = [
   [/^\/lines\/([^/]+)\/plan$/, (m) => ({ page: planPage, nav: 'plan', params: { id: decodeURIComponent(m[1]) } })],
 ];
 
-const TITLES = { lines: 'Lines', new: 'New scenario', jobs: 'Jobs', alerts: 'Alerts', limits: 'Limit sets', audit: 'Audit trail', login: 'Log in', plan: 'Maintenance plan' };
+const TITLES = { lines: 'Lines', new: 'New scenario', jobs: 'Jobs', alerts: 'Alerts', limits: 'Limit sets', audit: 'Audit trail', login: 'Log in', plan: 'Maintenance plan', users: 'Users' };
 let cleanup = null;
 let renderSeq = 0;
 
@@ -116,6 +118,8 @@ function drawSession() {
   // the audit trail is for admins only: its nav link shows only for them
   const auditLink = document.querySelector('.mainnav a[data-nav=audit]');
   if (auditLink) auditLink.hidden = !(u && can('viewAudit'));
+  const usersLink = document.querySelector('.mainnav a[data-nav=users]');
+  if (usersLink) usersLink.hidden = !(u && can('manageUsers'));
   if (!u) return;
   box.append(
     el('span.session-user', { 'data-testid': 'session-user', title: `logged in as ${u.name} (${u.role})` },

@@ -2,7 +2,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import {
-  defaultTraffic, trafficBody, trafficFigures, trafficErrors, levelAt, timelineSpans, valueAt, profileAt,
+  defaultTraffic, rememberedTraffic, missingTraffic, vehicleKey, trafficBody, trafficFigures, trafficErrors, levelAt, timelineSpans, valueAt, profileAt,
 } from '../js/state/forecast.js';
 
 const LEVELS = ['alert', 'intervention', 'immediate_action'];
@@ -45,12 +45,47 @@ test('the traffic body: used rows, numbers read with a decimal comma, null where
   ]);
 });
 
-test('traffic rows start from the study traffic, else one per run', () => {
+test('traffic rows start from the study traffic, else empty on one run per vehicle', () => {
   const study = { runs: [{}, {}], traffic: [{ run: 1, trains_per_day: 5, axles_per_train: 8 }] };
   const rows = defaultTraffic(study);
   assert.deepEqual(rows.map((r) => r.use), [false, true]);
   assert.deepEqual(trafficBody(rows), [{ run: 1, trains_per_day: 5, axles_per_train: 8 }]);
-  assert.deepEqual(defaultTraffic({ runs: [{}] }).map((r) => r.use), [true]);
+  // no study traffic: the first run of each vehicle, no figure assumed
+  const runs = [
+    { vehicle: 'coach', speed_kmh: 80 }, { vehicle: 'coach', speed_kmh: 120 },
+    { vehicle: { preset: 'cc2600', car_body: { mass_kg: 2e4 } }, speed_kmh: 80 },
+    { vehicle: { car_body: { mass_kg: 2e4 }, preset: 'cc2600' }, speed_kmh: 60 },
+  ];
+  const fresh = defaultTraffic({ runs });
+  assert.deepEqual(fresh.map((r) => r.use), [true, false, true, false]);
+  assert.ok(fresh.every((r) => r.trains_per_day === '' && r.axles_per_train === ''));
+  assert.deepEqual([...missingTraffic(fresh).entries()], [[0, ['trains_per_day', 'axles_per_train']], [2, ['trains_per_day', 'axles_per_train']]]);
+  assert.equal(vehicleKey(runs[2].vehicle), vehicleKey(runs[3].vehicle));
+  // what goes to the service for a blank field is null (the service then names it)
+  assert.deepEqual(trafficBody(fresh)[0], { run: 0, trains_per_day: null, axles_per_train: null });
+  fresh[0].trains_per_day = '40'; fresh[0].axles_per_train = ' 32';
+  assert.deepEqual([...missingTraffic(fresh).keys()], [2]);
+});
+
+test('the line\'s last traffic goes to the same vehicle and speed, then the same vehicle', () => {
+  const before = [{ vehicle: 'coach', speed_kmh: 80 }, { vehicle: 'coach', speed_kmh: 120 }, { vehicle: 'loco', speed_kmh: 60 }, { vehicle: 'tram', speed_kmh: 40 }];
+  const traffic = [
+    { run: 1, trains_per_day: 10, axles_per_train: 32 }, { run: 2, trains_per_day: 4, axles_per_train: 24 },
+    { run: 3, trains_per_day: 50, axles_per_train: 8 },
+  ];
+  // the same study: run for run
+  const same = rememberedTraffic(before, before, traffic);
+  assert.deepEqual(trafficBody(same.rows), traffic);
+  assert.deepEqual(same.unplaced, []);
+  // another study of the line: coach at 120 km/h is now run 0, the loco runs at another speed,
+  // no tram
+  const now = [{ vehicle: 'coach', speed_kmh: 120 }, { vehicle: 'loco', speed_kmh: 90 }, { vehicle: 'coach', speed_kmh: 80 }];
+  const got = rememberedTraffic(now, before, traffic);
+  assert.deepEqual(trafficBody(got.rows), [
+    { run: 0, trains_per_day: 10, axles_per_train: 32 }, { run: 1, trains_per_day: 4, axles_per_train: 24 },
+  ]);
+  assert.deepEqual(got.rows.map((r) => r.use), [true, true, false]);
+  assert.deepEqual(got.unplaced, [traffic[2]]);
 });
 
 test('level at a year and the time line spans follow years_to_<level>', () => {

@@ -6,7 +6,7 @@ import { can, needsRoleNote } from '../auth.js';
 import { auditQuery, newestEventsFirst, stableJson } from '../state/audit.js';
 
 const ACTIONS = ['limit_set.create', 'limit_set.replace', 'limit_set.delete', 'alert.acknowledge', 'alert.resolve',
-  'job.delete', 'job.recheck', 'user.create', 'user.disable', 'token.create', 'token.revoke'];
+  'job.delete', 'job.recheck', 'user.create', 'user.role', 'user.disable', 'user.enable', 'token.create', 'token.revoke'];
 const TARGETS = ['limit_set', 'alert', 'job', 'user', 'token'];
 const PAGE = 100;
 

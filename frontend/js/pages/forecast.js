@@ -7,7 +7,48 @@ import { el, clear, fmt, fmtFixed, fmtTime, errorBox, loading, levels, statusBad
 import { can, needsRoleNote } from '../auth.js';
 import { loadQuantities } from '../catalog.js';
 import { newPlot, purge, baseLayout, axis, limitTraces, sectionBands, PALETTE } from '../components/plots.js';
-import { defaultTraffic, trafficBody, trafficFigures, trafficErrors, levelAt, profileAt } from '../state/forecast.js';
+import { defaultTraffic, rememberedTraffic, missingTraffic, trafficBody, trafficFigures, trafficErrors, levelAt, profileAt } from '../state/forecast.js';
+import { chainageTicks } from '../state/chainage.js';
+import { relayoutRange, tickUpdate } from '../state/strips.js';
+
+// The field names of a traffic row as the engineer reads them
+const TRAFFIC_FIELD = { trains_per_day: 'trains per day', axles_per_train: 'axles per train' };
+
+/** The traffic the form starts from, and where it comes from: the study's own traffic; else
+ * the line's newest forecast (GET /forecasts?line_id=, its traffic and its study's runs), so
+ * the line's last traffic is remembered for whoever opens the form; else none (asked).
+ * {rows, source: {kind: 'study' | 'forecast' | 'none', forecast?, unplaced?, error?}}. */
+async function startingTraffic(study) {
+  if ((study.traffic || []).length) return { rows: defaultTraffic(study), source: { kind: 'study' } };
+  try {
+    const newest = items(await api.forecasts({ line_id: study.line_id, limit: 1 }))[0];
+    if (newest) {
+      const last = await api.forecast(newest.id);
+      if ((last.traffic || []).length) {
+        const fromRuns = last.study_id === study.id ? study.runs : (await api.forecastStudy(last.study_id)).runs;
+        const { rows, unplaced } = rememberedTraffic(study.runs || [], fromRuns || [], last.traffic);
+        if (rows.some((r) => r.use)) return { rows, source: { kind: 'forecast', forecast: last, unplaced } };
+      }
+    }
+  } catch (err) {
+    console.warn('the line\'s last traffic could not be read', err);
+    return { rows: defaultTraffic(study), source: { kind: 'none', error: err } };
+  }
+  return { rows: defaultTraffic(study), source: { kind: 'none' } };
+}
+
+function trafficSourceNote(source) {
+  if (source.kind === 'study') return 'The traffic given with the study: check it before running.';
+  if (source.kind === 'forecast') {
+    const f = source.forecast;
+    const lost = (source.unplaced || []).length
+      ? ` ${source.unplaced.length} of its entries (${source.unplaced.map((t) => `${t.trains_per_day} trains/day × ${t.axles_per_train} axles on run ${t.run + 1} of study ${source.forecast.study_id}`).join('; ')}) name a vehicle this study does not run: not carried over.`
+      : '';
+    return `The line's last traffic, from forecast ${f.id} (study ${f.study_id}, made ${fmtTime(f.created_at)}${f.created_by ? ` by ${f.created_by}` : ''}): check it before running.${lost}`;
+  }
+  const why = source.error ? ' (the line\'s earlier forecasts could not be read)' : '';
+  return `No traffic is known for this line${why}: give the trains per day and the axles per train. One run per vehicle is ticked, so that a vehicle studied at two speeds counts its traffic once; tick another speed to split a vehicle's traffic between its speeds.`;
+}
 
 async function levelsLoaded() {
   try { await loadQuantities(); } catch (err) { console.warn('levels: GET /quantities failed', err); }
@@ -25,10 +66,10 @@ export async function renderForm(main, params) {
     clear(main).appendChild(errorBox(err, `Could not load study ${sid} or the forecast models`));
     return null;
   }
+  const { rows, source } = await startingTraffic(study);
   clear(main);
   const modelList = items(models);
   const runs = study.runs || [];
-  const rows = defaultTraffic(study);
   main.appendChild(el('div.page-head', el('div',
     el('h1', { 'data-testid': 'forecast-form-title' }, `Forecast of study ${study.id}`),
     el('div.row', el('span.muted', `line ${study.line_id} · ${fmt(study.from_m)}–${fmt(study.to_m)} m · `), statusBadge(study.status),
@@ -76,20 +117,33 @@ export async function renderForm(main, params) {
   const total = el('span', { 'data-testid': 'forecast-mgt-total', 'data-state': 'pending' }, 'Asking the service for the tonnage…');
   const cells = rows.map((row, r) => {
     const run = runs[r] || {};
-    const use = el('input', { type: 'checkbox', checked: row.use, 'data-testid': `traffic-use-${r}`, 'aria-label': `use run ${r}` });
-    const tpd = el('input', { type: 'text', inputmode: 'decimal', value: String(row.trains_per_day), 'data-testid': `traffic-trains-${r}`, 'aria-label': `trains per day, run ${r}` });
-    const apt = el('input', { type: 'text', inputmode: 'numeric', value: String(row.axles_per_train), 'data-testid': `traffic-axles-${r}`, 'aria-label': `axles per train, run ${r}` });
+    const n = r + 1; // runs are numbered from 1 on every page
+    const use = el('input', { type: 'checkbox', checked: row.use, 'data-testid': `traffic-use-${r}`, 'aria-label': `use run ${n}` });
+    const tpd = el('input', { type: 'text', inputmode: 'decimal', required: true, 'aria-required': 'true', value: String(row.trains_per_day), 'data-testid': `traffic-trains-${r}`, 'aria-label': `trains per day, run ${n}` });
+    const apt = el('input', { type: 'text', inputmode: 'numeric', required: true, 'aria-required': 'true', value: String(row.axles_per_train), 'data-testid': `traffic-axles-${r}`, 'aria-label': `axles per train, run ${n}` });
     const err = el('div.field-error.hidden', { 'data-testid': `traffic-error-${r}` });
     const load = el('td.num', { 'data-testid': `traffic-load-${r}` }, '—');
     const mgt = el('td.num', { 'data-testid': `traffic-mgt-${r}` }, '—');
-    use.addEventListener('change', () => { row.use = use.checked; askTraffic(); });
+    use.addEventListener('change', () => { row.use = use.checked; tpd.required = use.checked; apt.required = use.checked; askTraffic(); });
     tpd.addEventListener('input', () => { row.trains_per_day = tpd.value; askTraffic(); });
     apt.addEventListener('input', () => { row.axles_per_train = apt.value; askTraffic(); });
+    tpd.required = row.use;
+    apt.required = row.use;
     tbody.appendChild(el('tr', { 'data-testid': `traffic-row-${r}` },
-      el('td', use), el('td', `${r}: ${run.vehicle || '?'} at ${fmt(run.speed_kmh)} km/h`),
+      el('td', use), el('td', { 'data-testid': `traffic-run-${r}` }, `${n}: ${run.vehicle ? (typeof run.vehicle === 'string' ? run.vehicle : run.vehicle.preset || 'custom vehicle') : '?'} at ${fmt(run.speed_kmh)} km/h`),
       el('td', tpd), el('td', apt, err), load, mgt));
     return { tpd, apt, err, load, mgt };
   });
+  // the blank fields of the rows used, shown on their rows once the engineer tried to run
+  let showBlank = false;
+  const blankErrors = () => {
+    const rowsMap = new Map();
+    if (!showBlank) return { rows: rowsMap, rest: [] };
+    for (const [run, fields] of missingTraffic(rows)) {
+      rowsMap.set(run, new Map(fields.map((f) => [f, ['required']])));
+    }
+    return { rows: rowsMap, rest: [] };
+  };
   const showTraffic = (answer, placed) => {
     const fig = trafficFigures(answer, runs.length);
     cells.forEach((c, r) => {
@@ -99,13 +153,22 @@ export async function renderForm(main, params) {
       const errs = placed ? placed.rows.get(r) : null;
       c.tpd.classList.toggle('invalid', !!(errs && errs.has('trains_per_day')));
       c.apt.classList.toggle('invalid', !!(errs && errs.has('axles_per_train')));
-      c.err.textContent = errs ? [...errs.entries()].map(([k, m]) => (k ? `${k}: ${m.join('; ')}` : m.join('; '))).join(' · ') : '';
+      c.err.textContent = errs ? [...errs.entries()].map(([k, m]) => (k ? `${TRAFFIC_FIELD[k] || k}: ${m.join('; ')}` : m.join('; '))).join(' · ') : '';
       c.err.classList.toggle('hidden', !errs);
     });
   };
   let seq = 0;
   const fetchTraffic = debounce(async () => {
     const my = ++seq;
+    const blank = missingTraffic(rows);
+    if (blank.size || !rows.some((r) => r.use)) {
+      showTraffic(null, blankErrors());
+      total.textContent = rows.some((r) => r.use)
+        ? `No tonnage yet: give the trains per day and the axles per train of run${blank.size > 1 ? 's' : ''} ${[...blank.keys()].map((r) => r + 1).join(', ')}.`
+        : 'No tonnage: tick at least one run and give its traffic.';
+      total.dataset.state = 'missing';
+      return;
+    }
     const body = { study_id: study.id, traffic: trafficBody(rows) };
     try {
       const answer = await api.forecastTraffic(body);
@@ -141,7 +204,8 @@ export async function renderForm(main, params) {
     el('details', { 'data-testid': 'forecast-params' }, el('summary', 'Model parameters (defaults with their sources; change to calibrate)'),
       el('div.table-wrap', el('table.data', el('thead', el('tr', el('th', 'parameter'), el('th', 'value'), el('th', 'unit'), el('th', 'source'), el('th', 'meaning'))), paramBody))),
     el('h2', 'Traffic per run'),
-    el('div.hint', 'Each row says how often one of the study\'s runs passes. The axle load (twice the run\'s static wheel load) and the MGT per year are the service\'s (POST /forecast-traffic), as the forecast will take them.'),
+    el('div.hint', 'Each ticked row says how often one of the study\'s runs passes: the traffic of a vehicle goes on one of its runs (or is split between its speeds), never repeated on each. The axle load (twice the run\'s static wheel load) and the MGT per year are the service\'s (POST /forecast-traffic), as the forecast will take them.'),
+    el('div.hint', { 'data-testid': 'traffic-source', 'data-source': source.kind }, trafficSourceNote(source)),
     el('div.table-wrap', el('table.data', { 'data-testid': 'traffic-table' },
       el('thead', el('tr', el('th', 'use'), el('th', 'run'), el('th', 'trains / day'), el('th', 'axles / train'),
         el('th.num', 'axle load [kN]'), el('th.num', 'MGT / year'))), tbody)),
@@ -154,6 +218,15 @@ export async function renderForm(main, params) {
   form.addEventListener('submit', async (ev) => {
     ev.preventDefault();
     clear(errors);
+    const blank = missingTraffic(rows);
+    if (blank.size || !rows.some((r) => r.use)) {
+      showBlank = true;
+      showTraffic(null, blankErrors());
+      errors.appendChild(el('div.error-box', { role: 'alert', 'data-testid': 'traffic-missing' }, rows.some((r) => r.use)
+        ? 'Give the traffic of every ticked run (trains per day and axles per train): no figure is assumed.'
+        : 'Tick at least one run and give its traffic.'));
+      return;
+    }
     const body = { model: modelSel.value, years: Number(String(years.value).replace(',', '.')), traffic: trafficBody(rows) };
     const prm = paramsBody();
     if (Object.keys(prm).length) body.params = prm;
@@ -289,9 +362,28 @@ export async function render(main, params) {
         (s) => levelAt(s.item, p.year, lvls));
       yearText.textContent = `${fmt(p.year)} years`;
       slider.setAttribute('aria-valuetext', `${fmt(p.year)} years`);
+      // the chainage in km+m, as on the line's strip chart (ticks recomputed on zoom)
+      const ticks = chainageTicks(xlo, xhi);
       newPlot(stripDiv, [{ type: 'scatter', mode: 'lines', x: p.chainage_m, y: p.settlement_mm, name: `settlement at ${fmt(p.year)} y`, line: { color: PALETTE[0], width: 1.6 } }],
-        baseLayout({ xaxis: axis('chainage [m]'), yaxis: axis('settlement [mm] (downward)', { range: [ymax * 1.05 || 1, 0] }), shapes: bands.shapes, annotations: bands.annotations, showlegend: false }));
+        baseLayout({
+          xaxis: axis('chainage (km+m)', { range: [xlo, xhi], tickmode: 'array', tickvals: ticks.tickvals, ticktext: ticks.ticktext }),
+          yaxis: axis('settlement [mm] (downward)', { range: [ymax * 1.05 || 1, 0] }), shapes: bands.shapes, annotations: bands.annotations, showlegend: false,
+        })).then(() => {
+        if (stripDiv.dataset.zoomTicks || !stripDiv.on) return;
+        stripDiv.dataset.zoomTicks = '1';
+        stripDiv.on('plotly_relayout', (ev) => {
+          const r = relayoutRange(ev);
+          if (!r || !window.Plotly) return;
+          const [lo, hi] = r === 'auto' ? [xlo, xhi] : r;
+          const up = tickUpdate(['xaxis'], lo, hi);
+          const cur = stripDiv.layout && stripDiv.layout.xaxis ? stripDiv.layout.xaxis.tickvals : null;
+          if (JSON.stringify(cur) !== JSON.stringify(up['xaxis.tickvals'])) window.Plotly.relayout(stripDiv, up);
+        });
+      });
     };
+    const xs = profiles.chainage_m.filter((v) => typeof v === 'number');
+    const xlo = Math.min(...xs);
+    const xhi = Math.max(...xs);
     slider.addEventListener('input', draw);
     draw();
   }

@@ -4,16 +4,69 @@
 // The tonnage (MGT per year) and the axle loads the form shows are the service's (POST
 // /api/v1/forecast-traffic, the same functions as the forecast it stores): none computed here.
 
-/** The traffic rows the form starts from: the study's own traffic, else one row per run. */
-export function defaultTraffic(study, { trainsPerDay = 40, axlesPerTrain = 32 } = {}) {
+/** A vehicle as one key: its preset name, or its spec as JSON with sorted keys. */
+export function vehicleKey(vehicle) {
+  if (typeof vehicle === 'string') return vehicle;
+  const sorted = (v) => (v && typeof v === 'object' && !Array.isArray(v)
+    ? Object.fromEntries(Object.keys(v).sort().map((k) => [k, sorted(v[k])]))
+    : Array.isArray(v) ? v.map(sorted) : v);
+  return JSON.stringify(sorted(vehicle ?? null));
+}
+
+/** The traffic rows the form starts from when the line has no traffic to remember: the
+ * study's own traffic if it has one, else no figure at all (the engineer gives it) on the
+ * first run of each vehicle, its other speeds unticked so that its traffic counts once. */
+export function defaultTraffic(study) {
   const runs = (study && study.runs) || [];
   const given = new Map(((study && study.traffic) || []).map((t) => [t.run, t]));
-  return runs.map((_, r) => ({
-    run: r,
-    trains_per_day: given.has(r) ? given.get(r).trains_per_day : trainsPerDay,
-    axles_per_train: given.has(r) ? given.get(r).axles_per_train : axlesPerTrain,
-    use: given.size ? given.has(r) : true,
-  }));
+  const seen = new Set();
+  return runs.map((run, r) => {
+    if (given.size) {
+      const t = given.get(r);
+      return { run: r, trains_per_day: t ? t.trains_per_day : '', axles_per_train: t ? t.axles_per_train : '', use: !!t };
+    }
+    const key = vehicleKey(run && run.vehicle);
+    const first = !seen.has(key);
+    seen.add(key);
+    return { run: r, trains_per_day: '', axles_per_train: '', use: first };
+  });
+}
+
+/** The line's last traffic (`traffic`, the newest forecast's entries, on the runs `fromRuns`
+ * of its study) put on this study's `runs`: a run of the same vehicle at the same speed takes
+ * its entry, then the entries left of a vehicle go to that vehicle's runs left, in order.
+ * {rows (as defaultTraffic's), unplaced: [entries with no run of their vehicle here]}. */
+export function rememberedTraffic(runs, fromRuns, traffic) {
+  const rows = (runs || []).map((_, r) => ({ run: r, trains_per_day: '', axles_per_train: '', use: false }));
+  const entries = (traffic || []).map((t) => {
+    const run = (fromRuns || [])[t.run] || {};
+    return { entry: t, key: vehicleKey(run.vehicle), speed: run.speed_kmh, placed: false };
+  });
+  const place = (e, r) => {
+    Object.assign(rows[r], { trains_per_day: e.entry.trains_per_day, axles_per_train: e.entry.axles_per_train, use: true });
+    e.placed = true;
+  };
+  const free = (r) => !rows[r].use;
+  for (const e of entries) {
+    const r = (runs || []).findIndex((run, i) => free(i) && vehicleKey(run.vehicle) === e.key && run.speed_kmh === e.speed);
+    if (r >= 0) place(e, r);
+  }
+  for (const e of entries.filter((x) => !x.placed)) {
+    const r = (runs || []).findIndex((run, i) => free(i) && vehicleKey(run.vehicle) === e.key);
+    if (r >= 0) place(e, r);
+  }
+  return { rows, unplaced: entries.filter((e) => !e.placed).map((e) => e.entry) };
+}
+
+/** The fields left blank on the rows used: Map(run -> ['trains_per_day' | 'axles_per_train']). */
+export function missingTraffic(rows) {
+  const out = new Map();
+  for (const r of rows || []) {
+    if (!r.use) continue;
+    const blank = ['trains_per_day', 'axles_per_train'].filter((k) => String(r[k] ?? '').trim() === '');
+    if (blank.length) out.set(r.run, blank);
+  }
+  return out;
 }
 
 /** The rows to send: those used, as {run, trains_per_day, axles_per_train}. A field that

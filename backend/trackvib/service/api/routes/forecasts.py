@@ -199,4 +199,8 @@ def forecast_profiles(forecast_id: ForecastId, session: SessionDep) -> dict:
 def line_plan(line_id: LineId, session: SessionDep) -> dict:
     if session.get(LineRow, line_id) is None:
         raise not_found("line", repr(line_id), ["path", "line_id"])
-    return {"line_id": line_id, "ordering": forecasts.plan_ordering(), "items": forecasts.plan(session, line_id)}
+    return {
+        "line_id": line_id,
+        "ordering": forecasts.plan_ordering(),
+        "items": forecasts.plan(session, line_id),
+    }
