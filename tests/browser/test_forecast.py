@@ -103,7 +103,7 @@ def test_forecast_from_the_form_then_the_plan_in_order(page, server, artifacts):
     page.fill("[data-testid=traffic-axles-0]", "0")
     page.wait_for_selector("[data-testid=forecast-mgt-total][data-state=error]")
     assert page.is_visible("[data-testid=traffic-error-0]")
-    assert "axles_per_train" in page.inner_text("[data-testid=traffic-error-0]")
+    assert "axles per train" in page.inner_text("[data-testid=traffic-error-0]")
     assert "invalid" in page.get_attribute("[data-testid=traffic-axles-0]", "class")
     assert page.inner_text("[data-testid=traffic-mgt-0]") == "—"
     # the console lines this provoked on purpose: Chromium's log of the 422

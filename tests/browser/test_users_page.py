@@ -5,15 +5,31 @@ non-admin has no nav entry and gets a plain refusal. Screenshots go to /tmp/shot
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
-from .conftest import login
+from .loaded_tab import loaded_tab
 from .test_dashboard import shot
 
 pytestmark = pytest.mark.browser
 SHOTS = Path("/tmp/shots")
+
+
+@pytest.fixture
+def admin_tab(browser, server) -> Iterator[Any]:
+    """A tab logged in as the admin test user, with load-tolerant deadlines."""
+    yield from loaded_tab(browser, server, "admin")
+
+
+@pytest.fixture
+def engineer_tab(browser, server) -> Iterator[Any]:
+    """A tab logged in as the engineer test user, with load-tolerant deadlines."""
+    yield from loaded_tab(browser, server, "engineer")
+
+
 NAME = "ui-user-1"
 
 
@@ -21,7 +37,8 @@ def _cell(page, testid: str) -> str:
     return page.inner_text(f"[data-testid={testid}]").strip()
 
 
-def test_admin_creates_a_user_changes_its_role_disables_it_and_revokes_a_token(page, server):
+def test_admin_creates_a_user_changes_its_role_disables_it_and_revokes_a_token(admin_tab, server):
+    page = admin_tab
     SHOTS.mkdir(parents=True, exist_ok=True)
     api = server.api
     assert page.is_visible("[data-testid=nav-users]")
@@ -94,9 +111,8 @@ def test_admin_creates_a_user_changes_its_role_disables_it_and_revokes_a_token(p
     shot(page, SHOTS / "users-page.png", full_page=True)
 
 
-def test_a_non_admin_has_no_users_entry_and_a_plain_refusal(anon_page, server):
-    page = anon_page
-    login(page, server, "engineer")
+def test_a_non_admin_has_no_users_entry_and_a_plain_refusal(engineer_tab, server):
+    page = engineer_tab
     assert page.locator("[data-testid=nav-users]").count() == 1
     assert not page.is_visible("[data-testid=nav-users]")
     page.goto(server.url + "/#/users")
