@@ -114,7 +114,8 @@ def elsewhere(server) -> Iterator[ElsewhereSite]:
 def an_unresolved_alert(server) -> dict:
     ensure_weak_job(server)
     items = server.api.get("/alerts", params={"limit": 200}).json()["items"]
-    unresolved = [a for a in items if a["status"] != "resolved"]
+    # a job's alert: a recording's (another test's upload) has no job to attack
+    unresolved = [a for a in items if a["status"] != "resolved" and a["job_id"] is not None]
     assert unresolved, "the weak job raised no alert left unresolved"
     return unresolved[0]
 

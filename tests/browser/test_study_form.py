@@ -227,6 +227,8 @@ def test_alerts_grouped_per_line_section_apart_from_an_adhoc_job(page, server, a
     chain = page.inner_text(f"[data-testid=alert-chainage-{a0['id']}]")
     assert chain.startswith("0+") and 60 <= float(chain.replace("+", "")) <= 120, chain
     # the sections panel lists the line's B and the job's B as two scopes
+    page.locator("[data-testid=section-row-B][data-scope='line:BLA:B']").wait_for()
+    page.locator(f"[data-testid=section-row-B][data-scope='job:{job['id']}:B']").wait_for()
     scopes = page.locator("[data-testid=section-row-B]").evaluate_all(
         "rs => rs.map(r => r.dataset.scope)"
     )
