@@ -186,3 +186,50 @@ class ProfileOut(BaseModel):
     d1_mm: list[float] = Field(..., description="D1-filtered longitudinal level, mm")
     longitudinal_level_right_mm: list[float] | None = None
     d1_right_mm: list[float] | None = None
+
+
+class CompareRecordingOut(BaseModel):
+    id: int
+    name: str
+    recorded_on: date | None
+    from_m: float
+    to_m: float
+    sample_interval_m: float
+
+
+class CompareWindowOut(BaseModel):
+    from_m: float
+    to_m: float
+    sd_a_mm: float
+    sd_b_mm: float
+    difference_mm: float = Field(..., description="sd_b_mm - sd_a_mm")
+
+
+class LargestDifferenceOut(BaseModel):
+    chainage_m: float
+    difference_mm: float
+
+
+class CompareOut(BaseModel):
+    """Two recordings of a line compared over their overlap (service/recording_compare.py)."""
+
+    line_id: str
+    a: CompareRecordingOut
+    b: CompareRecordingOut
+    from_m: float = Field(..., description="start of the overlap, m")
+    to_m: float = Field(..., description="end of the overlap, m")
+    grid_step_m: float = Field(..., description="the common grid: the coarser sample interval")
+    display_step_m: float = Field(
+        ..., description="bucket of the thinning for display (grid_step_m: nothing thinned)"
+    )
+    decimation: str | None = Field(..., description="how the traces were thinned, or null")
+    chainage_m: list[float]
+    d1_a_mm: list[float]
+    d1_b_mm: list[float]
+    difference_mm: list[float] = Field(..., description="D1 of b minus D1 of a, mm")
+    largest_difference: LargestDifferenceOut = Field(
+        ..., description="the largest |b - a| on the full grid"
+    )
+    window_m: float
+    sd: list[CompareWindowOut] = Field(..., description="SD per window, the same windows")
+    filter: str

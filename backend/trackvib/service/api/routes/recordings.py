@@ -5,13 +5,13 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, HTTPException, Path, Request
+from fastapi import APIRouter, HTTPException, Path, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from pydantic import ValidationError
 from starlette.datastructures import UploadFile
 
 from trackvib.geometry import RecordingError, parse_csv, profile_from_arrays
-from trackvib.service import audit, crud, lines, recordings
+from trackvib.service import audit, crud, lines, recording_compare, recordings
 from trackvib.service.api.deps import (
     AS_VIEWER,
     MAX_INT,
@@ -21,7 +21,12 @@ from trackvib.service.api.deps import (
     not_found,
 )
 from trackvib.service.api.routes.lines import LineId, get_line_or_404
-from trackvib.service.line_schemas import ProfileOut, RecordingIn, RecordingOut
+from trackvib.service.line_schemas import (
+    CompareOut,
+    ProfileOut,
+    RecordingIn,
+    RecordingOut,
+)
 from trackvib.service.models import RecordingProfileRow, RecordingRow
 from trackvib.service.schemas import ErrorOut
 
@@ -233,6 +238,63 @@ def list_line_recordings(line_id: LineId, session: SessionDep) -> dict:
     get_line_or_404(session, line_id)
     rows = recordings.list_recordings(session, line_id)
     return {"items": [RecordingOut.model_validate(r) for r in rows]}
+
+
+def _of_line(session, line_id: str, rid: int, param: str) -> tuple[RecordingRow, Any]:
+    """Recording ``rid`` of line ``line_id`` and its profile; a 422 naming ``param`` when it is
+    unknown or belongs to another line."""
+    row = session.get(RecordingRow, rid)
+    profile = recordings.get_profile(session, rid) if row is not None else None
+    if row is None or profile is None:
+        raise error(422, f"recording {rid} not found", ["query", param], "not_found")
+    if row.line_id != line_id:
+        raise error(
+            422,
+            f"recording {rid} belongs to line {row.line_id!r}, not to line {line_id!r}",
+            ["query", param],
+            "other_line",
+        )
+    return row, profile
+
+
+def _summary(row: RecordingRow) -> dict[str, Any]:
+    return {
+        "id": row.id,
+        "name": row.name,
+        "recorded_on": row.recorded_on,
+        "from_m": row.from_m,
+        "to_m": row.to_m,
+        "sample_interval_m": row.sample_interval_m,
+    }
+
+
+@router.get(
+    "/lines/{line_id}/recordings/compare",
+    response_model=CompareOut,
+    responses=ERRORS,
+    summary="Two recordings of the line compared: D1 traces, difference b - a, SD per window",
+)
+def compare_recordings(
+    line_id: LineId,
+    session: SessionDep,
+    a: Annotated[int, Query(ge=1, le=MAX_INT, description="the first (older) recording")],
+    b: Annotated[int, Query(ge=1, le=MAX_INT, description="the second recording")],
+    max_points: Annotated[
+        int, Query(ge=100, le=200_000, description="points per trace at most, for display")
+    ] = recording_compare.MAX_POINTS,
+) -> dict[str, Any]:
+    get_line_or_404(session, line_id)
+    if a == b:
+        raise error(422, f"a and b are the same recording ({a}): choose two", ["query", "b"])
+    row_a, prof_a = _of_line(session, line_id, a, "a")
+    row_b, prof_b = _of_line(session, line_id, b, "b")
+    try:
+        out = recording_compare.compare(prof_a, prof_b, max_points=max_points)
+    except recording_compare.CompareError as err:
+        raise error(
+            422, f"recordings {a} and {b}: {err.msg}", ["query", err.param], "no_overlap"
+        ) from None
+    return {"line_id": line_id, "a": _summary(row_a), "b": _summary(row_b), **out}
 
 
 def _get(session, rid: int) -> RecordingRow:
