@@ -160,6 +160,7 @@ export const api = {
   recordings: (lineId) => request('GET', `/lines/${enc(lineId)}/recordings`),
   recording: (rid) => request('GET', `/recordings/${enc(rid)}`),
   profile: (rid) => request('GET', `/recordings/${enc(rid)}/profile`),
+  compareRecordings: (lineId, a, b) => request('GET', `/lines/${enc(lineId)}/recordings/compare${qs({ a, b })}`),
   deleteRecording: (rid) => request('DELETE', `/recordings/${enc(rid)}`),
   uploadRecording: (lineId, file, fields, onProgress) => upload(`/lines/${enc(lineId)}/recordings`, file, fields, onProgress),
   sectionHistory: (lineId, sid) => request('GET', `/lines/${enc(lineId)}/sections/${enc(sid)}/history`),

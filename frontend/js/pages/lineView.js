@@ -10,6 +10,7 @@ import { formatRange } from '../state/chainage.js';
 import { bandsFromQuality, bandsFromStudy, qualityRule } from '../state/strips.js';
 import { stripChart } from '../components/lines/stripChart.js';
 import { sectionPanel } from '../components/lines/sectionPanel.js';
+import { comparePanel } from '../components/lines/compareRecordings.js';
 
 // The geometry quantities of the limit set (issue 11 contract names; GET /quantities lists them).
 export const D1_QUANTITY = 'longitudinal_level_d1_mm';
@@ -135,6 +136,9 @@ export async function render(main, params) {
   main.insertBefore(el('div.panel.band-list', { 'data-testid': 'band-list' }, el('h2', 'Sections'),
     el('div.row', { style: { flexWrap: 'wrap', gap: '6px' } }, bands.map((b) => el('button.small', { type: 'button', 'data-testid': `band-${b.id}`, 'data-level': b.level, onclick: () => openSection(b.id) },
       `${b.id} ${formatRange(b.start_m, b.end_m)} `, levelBadge(b.level), b.note ? el('span.hint', ` ${b.note}`) : null)))), sectionBox);
+  // two recordings of the line compared: what changed
+  const cmpPanel = comparePanel({ lineId: line.id, recs });
+  main.appendChild(cmpPanel);
   if (params.section) openSection(params.section);
-  return stop;
+  return () => { stop(); cmpPanel.stop(); };
 }
