@@ -162,6 +162,7 @@ export const api = {
   profile: (rid) => request('GET', `/recordings/${enc(rid)}/profile`),
   compareRecordings: (lineId, a, b) => request('GET', `/lines/${enc(lineId)}/recordings/compare${qs({ a, b })}`),
   deleteRecording: (rid) => request('DELETE', `/recordings/${enc(rid)}`),
+  recordingFormat: () => request('GET', '/recording-format'),
   uploadRecording: (lineId, file, fields, onProgress) => upload(`/lines/${enc(lineId)}/recordings`, file, fields, onProgress),
   sectionHistory: (lineId, sid) => request('GET', `/lines/${enc(lineId)}/sections/${enc(sid)}/history`),
   // line studies
@@ -170,6 +171,7 @@ export const api = {
   estimateStudy: (body) => request('POST', '/studies/estimate', body),
   createStudy: (body) => request('POST', '/studies', body),
   studySections: (id) => request('GET', `/studies/${enc(id)}/sections`),
+  studySectionsCsv: (id) => requestBlob(`/studies/${enc(id)}/sections.csv`),
   studyEnvelope: (id, quantity) => request('GET', `/studies/${enc(id)}/envelope${qs({ quantity })}`),
   cancelStudy: (id) => request('POST', `/studies/${enc(id)}/cancel`),
   studyReport: (id) => requestBlob(`/studies/${enc(id)}/report`),

@@ -108,7 +108,7 @@ def test_alembic_upgrade_downgrade_upgrade(tmp_path):
     with sqlite3.connect(db) as con:
         assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
         fks = con.execute("PRAGMA foreign_key_list(alerts)").fetchall()
-        assert {f[2] for f in fks} == {"jobs", "checks", "studies"}
+        assert {f[2] for f in fks} == {"jobs", "checks", "studies", "recordings"}
         assert {"study_id", "window_index", "run_index"} <= _columns(db, "jobs")
         assert {"study_id", "line_id", "run_index", "chainage_m"} <= _columns(db, "checks")
     _run([*alembic, "downgrade", "0008_lines"], db)  # 0009_studies down: table and columns
@@ -121,6 +121,20 @@ def test_alembic_upgrade_downgrade_upgrade(tmp_path):
     with sqlite3.connect(db) as con:
         fks = con.execute("PRAGMA foreign_key_list(forecasts)").fetchall()
         assert {(f[2], f[6]) for f in fks} == {("studies", "CASCADE")}
+    # 0011_recording_alerts down: recording_id goes, job_id is required again; and up
+    _run([*alembic, "downgrade", "0010_forecasts"], db)
+    for table in ("checks", "alerts"):
+        assert "recording_id" not in _columns(db, table)
+        with sqlite3.connect(db) as con:
+            cols = {r[1]: r[3] for r in con.execute(f"PRAGMA table_info({table})")}
+        assert cols["job_id"] == 1  # NOT NULL
+    assert "measured_note" not in _columns(db, "forecasts")
+    _run([*alembic, "upgrade", "head"], db)
+    for table in ("checks", "alerts"):
+        with sqlite3.connect(db) as con:
+            cols = {r[1]: r[3] for r in con.execute(f"PRAGMA table_info({table})")}
+        assert "recording_id" in cols and cols["job_id"] == 0
+    assert "measured_note" in _columns(db, "forecasts")
     _run([*alembic, "downgrade", "base"], db)
     assert _tables(db) == set()
     _run([*alembic, "upgrade", "head"], db)
@@ -192,6 +206,34 @@ def test_0008_lines_down_and_up_and_an_old_default_set_gains_the_geometry_quanti
     assert not LINES & _tables(db)
     _run([*alembic, "upgrade", "head"], db)
     assert _tables(db) >= LINES
+
+
+def test_0012_an_earlier_recording_is_taken_as_down_negative(tmp_path):
+    """Recordings uploaded before the sign field were stored as given, i.e. with a dip
+    negative: 0012 gives them sign 'down_negative'; its downgrade drops the column only."""
+    db = tmp_path / "old11.db"
+    alembic = [sys.executable, "-m", "alembic"]
+    _run([*alembic, "upgrade", "0011_recording_alerts"], db)
+    assert "sign" not in _columns(db, "recordings")
+    with sqlite3.connect(db) as con:
+        con.execute(
+            "INSERT INTO lines (id, name, description, version, created_at, updated_at) "
+            "VALUES ('L', 'l', '', 1, '2026-01-01 00:00:00', '2026-01-01 00:00:00')"
+        )
+        con.execute(
+            "INSERT INTO recordings (line_id, line_version, name, from_m, to_m, samples, "
+            "sample_interval_m, columns, quality, created_at) VALUES ('L', 1, 'old', 0, 100, "
+            "401, 0.25, '[]', '{}', '2026-01-01 00:00:00')"
+        )
+    _run([*alembic, "upgrade", "0012_recording_sign"], db)
+    with sqlite3.connect(db) as con:
+        assert con.execute("SELECT name, sign FROM recordings").fetchall() == [
+            ("old", "down_negative")
+        ]
+    _run([*alembic, "downgrade", "0011_recording_alerts"], db)
+    assert "sign" not in _columns(db, "recordings")
+    with sqlite3.connect(db) as con:
+        assert con.execute("SELECT name FROM recordings").fetchall() == [("old",)]
 
 
 # ---- every revision, on SQLite and PostgreSQL ---------------------------------------------

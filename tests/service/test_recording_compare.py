@@ -102,15 +102,16 @@ def test_sd_windows_are_the_same_for_both_and_match(client, two):
     body = client.get("/lines/CMP/recordings/compare", params={"a": a, "b": b}).json()
     assert body["window_m"] == 200.0
     sd = body["sd"]
-    # the same fixed windows for both (multiples of 200 m from the line's chainage 0)
+    # the same fixed windows for both: the line's grid, every 200 m from each section's start
     assert [(w["from_m"], w["to_m"]) for w in sd] == [
         (i * 200.0, i * 200.0 + 200.0) for i in range(5)
     ]
     d1a = d1_filter(x, _track(x) / 1000.0) * 1000.0
     d1b = d1_filter(x, (_track(x) + _dip(x)) / 1000.0) * 1000.0
-    for i, w in enumerate(sd):
-        last = i == len(sd) - 1
-        mask = (x >= w["from_m"]) & ((x <= w["to_m"]) if last else (x < w["to_m"]))
+    for w in sd:
+        # a window holds its samples from its start up to the next window's start (the line's
+        # grid goes on to 1+200, so the sample at 1+000 belongs to a window without data)
+        mask = (x >= w["from_m"]) & (x < w["to_m"])
         assert w["sd_a_mm"] == pytest.approx(float(np.std(d1a[mask])), abs=2e-4)
         assert w["sd_b_mm"] == pytest.approx(float(np.std(d1b[mask])), abs=2e-4)
     # the dip at 450 m raises the SD of the window 400-600 only
@@ -121,22 +122,23 @@ def test_sd_windows_are_the_same_for_both_and_match(client, two):
 def test_partial_overlap_and_decimation(client):
     assert client.post("/lines", json=LINE).status_code == 201
     xa = np.arange(0.0, 1000.0 + DX / 2, DX)
-    xb = np.arange(400.0, 1200.0 + 0.5 / 2, 0.5)  # coarser and shifted
+    xb = np.arange(450.0, 1200.0 + 0.5 / 2, 0.5)  # coarser and shifted
     a = _upload(client, "CMP", "a", "2026-03-01", xa, _track(xa))
     b = _upload(client, "CMP", "b", "2026-10-01", xb, _track(xb))
     body = client.get(
         "/lines/CMP/recordings/compare", params={"a": a, "b": b, "max_points": 600}
     ).json()
-    assert (body["from_m"], body["to_m"]) == (400.0, 1000.0)
+    assert (body["from_m"], body["to_m"]) == (450.0, 1000.0)
     assert body["grid_step_m"] == 0.5  # the coarser of the two
     xs = np.asarray(body["chainage_m"])
-    assert xs.size <= 600 and xs[0] >= 400.0 and xs[-1] <= 1000.0
+    assert xs.size <= 600 and xs[0] >= 450.0 and xs[-1] <= 1000.0
     assert body["display_step_m"] > 0.5 and body["decimation"]
     assert len(body["d1_a_mm"]) == len(body["d1_b_mm"]) == len(body["difference_mm"]) == xs.size
     # the extremes survive decimation: the D1 amplitude of a's track is still reached
     d1a = d1_filter(xa, _track(xa) / 1000.0) * 1000.0
-    inside = (xa >= 400.0) & (xa <= 1000.0)
+    inside = (xa >= 450.0) & (xa <= 1000.0)
     assert max(body["d1_a_mm"]) == pytest.approx(float(d1a[inside].max()), abs=0.05)
+    # the windows are the line's fixed grid, not cut from the overlap's start at 0+450
     assert [(w["from_m"], w["to_m"]) for w in body["sd"]] == [
         (400.0, 600.0),
         (600.0, 800.0),

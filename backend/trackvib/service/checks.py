@@ -297,6 +297,8 @@ def seen_where_loaded(
     sleeper. Without them (a stored result from before): the section's value when its chainage
     lies in the stretch every wheel passed (covered_from_m to covered_to_m)."""
     value = _num(section.get(spec.source))
+    if spec.applies_to == "geometry":
+        return value  # a recording's figures are computed from its samples only: all were seen
     at = _num(section.get(spec.at)) if spec.at else None
     pick = max if spec.direction == "above" else min
     loaded = loaded_sleepers(section, envelopes)
@@ -404,15 +406,16 @@ def evaluate(
     sections: list[dict[str, Any]],
     quantities: dict[str, Any],
     envelopes: dict[str, Any] | None = None,
+    applies_to: str = "response",
 ) -> list[Check]:
-    """One check per section and configured response quantity (quantities set to null are
-    skipped; geometry quantities are checked on recordings, not here). ``envelopes``: the
-    result's per-sleeper envelopes, from which a section not assessed is checked where a wheel
-    passed over it (see ``check_section``)."""
+    """One check per section and configured quantity of ``applies_to`` (quantities set to
+    null are skipped): "response" for a job's result sections, "geometry" for the sections
+    of a recording's quality (the values under each QuantitySpec's ``source``).
+    ``envelopes``: the result's per-sleeper envelopes, from which a section not assessed is
+    checked where a wheel passed over it (see ``check_section``)."""
     out: list[Check] = []
-    response = quantities_for("response")
     for section in sections:
-        for name in response:
+        for name in quantities_for(applies_to):
             rule = quantities.get(name)
             if rule is None or not rule.get("enabled", True):
                 continue

@@ -61,9 +61,11 @@ def create_job(
     max_attempts: int,
     submitted_by: str | None = None,
     study: tuple[int, int, int] | None = None,
+    held: bool = False,
 ) -> JobRow:
     """A queued job and its scenario row; ``study`` = (study id, window, run) for a window
-    of a line study."""
+    of a line study; ``held``: stored held, not queued (a study's window waits for its wave,
+    service/studies/settle.py releases it)."""
     srow = ScenarioRow(
         data=scenario,
         dofs=cost.get("dofs"),
@@ -78,7 +80,7 @@ def create_job(
         limits=limit_set.quantities,
         limit_set_version=limit_set.version,
         label=label,
-        status=JobStatus.QUEUED.value,
+        status=(JobStatus.HELD if held else JobStatus.QUEUED).value,
         progress=0.0,
         attempts=0,
         max_attempts=max_attempts,
@@ -213,9 +215,10 @@ def queued_count(session: Session) -> int:
     return session.scalar(select(func.count()).where(JobRow.status == "queued")) or 0
 
 
-def check_row(chk: checks.Check, job_id: int, **scope: Any) -> CheckRow:
+def check_row(chk: checks.Check, job_id: int | None, **scope: Any) -> CheckRow:
     """The row of one check of job ``job_id``; ``scope``: a line study's ``study_id``,
-    ``line_id``, ``run_index`` and ``chainage_m``."""
+    ``line_id``, ``run_index`` and ``chainage_m``, or a recording's ``recording_id`` (with
+    ``job_id`` None), ``line_id`` and ``chainage_m``."""
     return CheckRow(
         job_id=job_id,
         section_id=chk.section_id,

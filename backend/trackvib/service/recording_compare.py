@@ -5,7 +5,8 @@ over its own samples (``trackvib.geometry.d1_filter``, the one filter of the qua
 read linearly onto a common chainage grid over the overlap of the two: from the later start,
 every ``grid_step_m`` (the coarser of the two sample intervals, assumed) up to the earlier end.
 The difference is b - a on that grid (mm). The SD per window is ``sd_per_window`` (the quality's
-function) of both D1 traces on that grid, so both get the same windows.
+function) of both D1 traces on that grid, on the line's fixed windows (``window_grid`` of the
+line's sections, as the quality uses), so both get the same windows.
 
 For display a long comparison is thinned (``max_points``): the grid is cut into buckets of
 ``display_step_m`` and each bucket keeps the samples where any of the three traces reaches
@@ -20,7 +21,13 @@ from typing import Any
 
 import numpy as np
 
-from trackvib.geometry import D1_MAX_WAVELENGTH_M, Profile, d1_filter, sd_per_window
+from trackvib.geometry import (
+    D1_MAX_WAVELENGTH_M,
+    Profile,
+    d1_filter,
+    sd_per_window,
+    window_grid,
+)
 from trackvib.service.recordings import WINDOW_M
 
 MIN_OVERLAP_M = 2 * D1_MAX_WAVELENGTH_M  # assumed: as a recording's own shortest length
@@ -77,10 +84,14 @@ def _mm(values: np.ndarray) -> list[float]:
 
 
 def compare(
-    a: Profile, b: Profile, window_m: float = WINDOW_M, max_points: int = MAX_POINTS
+    a: Profile,
+    b: Profile,
+    sections: list[dict[str, Any]],
+    window_m: float = WINDOW_M,
+    max_points: int = MAX_POINTS,
 ) -> dict[str, Any]:
-    """The comparison of recording ``b`` with recording ``a`` (module text); chainages in m,
-    levels in mm."""
+    """The comparison of recording ``b`` with recording ``a`` (module text) on the SD windows
+    of the line's ``sections`` (``start_m``, ``end_m``); chainages in m, levels in mm."""
     lo, hi = overlap(a, b)
     step = max(a.sample_interval_m, b.sample_interval_m)
     n = math.floor((hi - lo) / step + 1e-9) + 1
@@ -92,8 +103,14 @@ def compare(
     da, db = d1
     diff = db - da
     k = int(np.argmax(np.abs(diff)))
-    wa = sd_per_window(x, da, window_m)
-    wb = sd_per_window(x, db, window_m)
+    grid = window_grid(
+        [(float(s["start_m"]), float(s["end_m"])) for s in sections],
+        window_m,
+        data_from_m=lo,
+        data_to_m=hi,
+    )
+    wa = sd_per_window(x, da, windows=grid)
+    wb = sd_per_window(x, db, windows=grid)
     sd = [
         {
             "from_m": u.from_m,

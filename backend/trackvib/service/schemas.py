@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from datetime import datetime
+from datetime import date, datetime
 from typing import Annotated, Any, Generic, Literal, TypeVar
 
 from pydantic import (
@@ -12,12 +12,14 @@ from pydantic import (
     Field,
     GetCoreSchemaHandler,
     GetJsonSchemaHandler,
+    computed_field,
     create_model,
     field_validator,
     model_validator,
 )
 
-from trackvib.service.alerts import ALERT_STATUSES
+from trackvib.service import alerts
+from trackvib.service.alerts import ALERT_SOURCES, ALERT_STATUSES
 from trackvib.service.checks import (
     APPLIES_TO,
     LEVELS,
@@ -33,6 +35,7 @@ T = TypeVar("T")
 JobStatus = Literal[JOB_STATUSES]  # type: ignore[valid-type]  # defined in jobs.lifecycle
 AlertLevel = Literal[LEVELS]  # type: ignore[valid-type]  # defined in checks
 AlertStatus = Literal[ALERT_STATUSES]  # type: ignore[valid-type]  # defined in alerts
+AlertSource = Literal[ALERT_SOURCES]  # type: ignore[valid-type]  # defined in alerts
 
 SCENARIO_EXAMPLE: dict[str, Any] = {
     "vehicle": {"type": "moving_load", "loads_kN": [100], "offsets_m": [0]},
@@ -108,9 +111,21 @@ class CostOut(BaseModel):
     result_size_MB: float | None = None
 
 
+class CalibrationOut(BaseModel):
+    factor: float = Field(
+        description="measured wall seconds per second the cost model predicts, on one worker"
+    )
+    jobs: int = Field(description="recent succeeded jobs it was measured on (0: factor 1)")
+    basis: str
+
+
 class ValidateOut(BaseModel):
     scenario: ScenarioJSON = Field(..., description="The scenario, normalised by the solver")
     cost: CostOut
+    expected_wall_seconds: float = Field(
+        description="cost.expected_seconds times calibration.factor: the wall time to expect"
+    )
+    calibration: CalibrationOut
     max_expected_seconds: float
     max_job_memory_MB: float | None = None
     max_result_MB: float | None = None
@@ -394,7 +409,7 @@ class CheckOut(BaseModel):
     model_config = ConfigDict(from_attributes=True)
 
     id: int
-    job_id: int
+    job_id: int | None = Field(None, description="None: a recording's check")
     section_id: str
     quantity: str
     unit: str
@@ -409,6 +424,7 @@ class CheckOut(BaseModel):
     )
     covered_from_m: float | None = None
     covered_to_m: float | None = None
+    recording_id: int | None = Field(None, description="The recording checked (no job)")
     study_id: int | None = Field(None, description="The line study (None: an ad-hoc job)")
     line_id: str | None = Field(None, description="The line (None: an ad-hoc job's section)")
     run: int | None = Field(
@@ -569,7 +585,7 @@ class AlertOut(BaseModel):
     model_config = ConfigDict(from_attributes=True)
 
     id: int
-    job_id: int
+    job_id: int | None = Field(None, description="None: a recording's alert")
     check_id: int
     section_id: str
     quantity: str
@@ -595,6 +611,13 @@ class AlertOut(BaseModel):
         description="Index of the study's run (vehicle and speed)",
     )
     chainage_m: float | None = Field(None, description="Chainage of the worst value, m")
+    recording_id: int | None = Field(None, description="The recording whose checks raised it")
+    recorded_on: date | None = Field(None, description="That recording's date")
+
+    @computed_field(description="What raised it: job, study or recording (GET /statuses)")
+    @property
+    def source(self) -> AlertSource:
+        return alerts.source_of(self.recording_id, self.study_id).value
 
 
 class AcknowledgeIn(BaseModel):

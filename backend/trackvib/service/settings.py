@@ -73,7 +73,17 @@ class Settings(BaseSettings):
         "decimated further to fit.",
     )
     max_body_bytes: int = Field(
-        2_000_000, ge=1024, description="Largest accepted request body (413 above)."
+        2_000_000,
+        ge=1024,
+        description="Largest accepted request body (413 above), on every route but the "
+        "recording upload.",
+    )
+    max_recording_body_bytes: int = Field(
+        16_000_000,
+        ge=1024,
+        description="Largest recording upload body (POST /lines/{id}/recordings), as sent: "
+        "16 MB holds about 250 km of CSV at 0.25 m (assumed); a gzip-compressed CSV, three "
+        "times more or better (413 above).",
     )
     cancel_grace_s: float = Field(
         1.0, ge=0, description="After a cancel, a worker that has not stopped is killed."
@@ -85,7 +95,10 @@ class Settings(BaseSettings):
         "third of this; a job whose lease ran out is requeued (its worker is presumed dead).",
     )
     max_queued_jobs: int = Field(
-        100, ge=1, description="Most jobs waiting in the queue; a submit beyond it gets 503."
+        100,
+        ge=1,
+        description="Most jobs waiting in the queue; a job submit beyond it gets 503. A study's "
+        "windows enter the queue in waves of at most half of it (never refused for it).",
     )
     min_free_disk_mb: float = Field(
         20.0,

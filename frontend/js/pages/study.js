@@ -1,11 +1,13 @@
 // Studies: #/studies/new?line=L1 (the form) and #/studies/{id} (its progress, polled while it
 // runs, with a link to the line view that shows its results).
 import { api, items } from '../api.js';
-import { el, clear, errorBox, loading, reloadRoute, jobsActive, toast, levelBadge } from '../ui.js';
+import { el, clear, add, errorBox, loading, reloadRoute, jobsActive, toast, levelBadge, fmt, downloadBlob } from '../ui.js';
 import { can, needsRoleNote } from '../auth.js';
 import { studyFormView } from '../components/study/studyForm.js';
 import { studyProgress } from '../components/study/studyProgress.js';
 import { isStudyActive } from '../state/study.js';
+import { quantitiesOrEmpty } from '../catalog.js';
+import { sectionColumns, sectionRows } from '../state/studySections.js';
 
 export async function render(main, params) {
   return params.id === 'new' ? renderForm(main, params) : renderProgress(main, params.id);
@@ -41,9 +43,41 @@ async function renderForm(main, params) {
   return null;
 }
 
+/** The per-section table of a finished study (GET /studies/{id}/sections, columns from
+ * GET /quantities) with its CSV (GET /studies/{id}/sections.csv, the same figures). */
+async function sectionsTable(id) {
+  const box = el('div.study-sections', { 'data-testid': 'study-sections' }, loading('Loading the sections…'));
+  let answer;
+  let reg;
+  try { [answer, reg] = await Promise.all([api.studySections(id), quantitiesOrEmpty()]); } catch (err) {
+    clear(box).appendChild(errorBox(err, `Could not load the sections of study ${id}`));
+    return box;
+  }
+  const cols = sectionColumns(reg.quantities);
+  const rows = sectionRows(answer.items, cols);
+  const csv = el('button.small', {
+    type: 'button', 'data-testid': 'study-sections-csv',
+    onclick: async () => { try { downloadBlob(await api.studySectionsCsv(id), `study-${id}-sections.csv`); } catch (err) { toast(err.message, true); } },
+  }, 'Download CSV');
+  add(clear(box),
+    el('div.panel-head', el('h3', 'Sections'), el('div.tools', el('span.hint', 'worst value over the runs'), csv)),
+    reg.error ? el('p.hint', `The quantity names could not be read (${reg.error.message}).`) : null,
+    el('div.table-wrap', el('table.data', { 'data-testid': 'study-sections-table' },
+      el('thead', el('tr', el('th', 'Section'), el('th', 'Chainage (km+m)'), el('th', 'Worst level'), el('th', 'Coverage'),
+        cols.map((c) => el('th.num', { 'data-quantity': c.name }, c.label, c.unit ? el('span.unit', ` [${c.unit}]`) : null)))),
+      el('tbody', rows.map((r) => el('tr', { 'data-testid': `study-section-${r.id}`, 'data-section': r.id },
+        el('td', el('strong', r.id), r.label ? el('span.hint', ` ${r.label}`) : null),
+        el('td.mono', { style: { whiteSpace: 'nowrap' } }, r.range),
+        el('td', { 'data-testid': `study-section-level-${r.id}` }, r.assessed || r.level ? levelBadge(r.level ?? 'ok') : levelBadge('not_assessed')),
+        el('td', { 'data-testid': `study-section-note-${r.id}` }, r.note),
+        r.values.map((v, i) => el('td.num', { 'data-quantity': cols[i].name }, v === null ? '—' : fmt(v)))))))));
+  return box;
+}
+
 async function renderProgress(main, id) {
   let timer = null;
   let stopped = false;
+  let drawSeq = 0; // the sections table of the latest draw only
   const prog = studyProgress();
   const head = el('div');
   const actions = el('div.actions');
@@ -62,19 +96,21 @@ async function renderProgress(main, id) {
   }
   function drawActions(s) {
     const active = isStudyActive(s);
-    clear(actions).append(
+    add(clear(actions),
       !active ? el('button', { type: 'button', 'data-testid': 'study-report', onclick: openReport }, 'Printable report') : null,
       s.status === 'succeeded' && can('submit') ? el('a.btn', { href: `#/studies/${encodeURIComponent(id)}/forecast`, 'data-testid': 'study-forecast' }, 'Settlement forecast…') : null,
       active && can('cancel') ? el('button.danger', { type: 'button', 'data-testid': 'study-cancel', onclick: () => act(() => api.cancelStudy(id), `Cancel requested for study ${id}`) }, 'Cancel study') : null,
       !active && can('deleteJob') ? el('button.danger', {
         type: 'button', 'data-testid': 'study-delete',
         onclick: () => { if (window.confirm(`Delete study ${id} with its windows, checks and alerts?`)) act(async () => { await api.deleteStudy(id); location.hash = `#/lines/${encodeURIComponent(s.line_id)}`; }, `Study ${id} deleted`); },
-      }, 'Delete') : null);
+      }, 'Delete') : null); // add(), not append(): a null child is no "null" text
     clear(result);
     if (!active) {
       result.append(el('p', { 'data-testid': 'study-result' }, 'Worst level: ', levelBadge(s.worst_level),
         s.not_assessed && s.not_assessed.length ? el('span.hint', ` · not assessed: ${s.not_assessed.join(', ')}`) : null,
         s.model_version ? el('span.hint', ` · model ${s.model_version}`) : null));
+      const seq = ++drawSeq;
+      sectionsTable(id).then((t) => { if (!stopped && seq === drawSeq) result.appendChild(t); });
     }
   }
   async function poll() {

@@ -1,9 +1,8 @@
 // A line study in the form (pure: no DOM): the form -> the body of POST /api/v1/studies (and
 // /studies/estimate, the same body), and the texts for its estimate and its progress.
-import { parseChainage, formatRange } from './chainage.js';
+import { readChainageField, formatRange, chainageText } from './chainage.js';
 import { parseNumber } from './numbers.js';
 import { isActive } from './jobs.js';
-import { chainageText } from './lines.js';
 
 /** The form's starting state for a line (LineOut or null) and its recordings. */
 export function studyForm(line, recordings = []) {
@@ -13,6 +12,7 @@ export function studyForm(line, recordings = []) {
     line_version: '',
     from: line ? chainageText(line.start_m) : '',
     to: line ? chainageText(line.end_m) : '',
+    range: line ? lineRange(line) : null, // From and To must lie on the line
     source: latest ? String(latest.id) : 'none', // a recording id, 'psd' or 'none'
     spectrum: 'fra-5',
     seed: '0',
@@ -21,6 +21,11 @@ export function studyForm(line, recordings = []) {
     label: '',
     window_m: '',
   };
+}
+
+/** A line's chainage range for readChainageField: {from_m, to_m, name}. */
+export function lineRange(line) {
+  return { from_m: line.start_m, to_m: line.end_m, name: `line ${line.id}` };
 }
 
 /** A new run row (the last row's vehicle, so adding a speed is one field). */
@@ -41,7 +46,7 @@ export function studyBody(form) {
     else body.line_version = v.value;
   }
   for (const [k, name] of [['from', 'from_m'], ['to', 'to_m']]) {
-    const p = parseChainage(form[k]);
+    const p = readChainageField(form[k], form.range);
     if (p.error) errors.push({ key: name, msg: p.error });
     else if (p.value === null) errors.push({ key: name, msg: 'required (km+m or metres)' });
     else body[name] = p.value;
@@ -94,6 +99,13 @@ export function durationText(s) {
   return `${h} h ${String(Math.round((s - h * 3600) / 60)).padStart(2, '0')} min`;
 }
 
+/** The calibration of an estimate ({factor, jobs}) in words, '' without one. */
+function calibrationText(cal) {
+  if (!cal || !Number.isFinite(cal.jobs)) return '';
+  if (!cal.jobs) return " (the cost model's figure: no job has run yet)";
+  return ` (model × ${Number(cal.factor).toFixed(1)}, measured on the last ${cal.jobs} job${cal.jobs === 1 ? '' : 's'})`;
+}
+
 /** POST /studies/estimate's answer -> one sentence. */
 export function estimateText(est, nRuns) {
   if (!est) return '';
@@ -102,7 +114,8 @@ export function estimateText(est, nRuns) {
   const runs = nRuns ? ` × ${nRuns} run${nRuns === 1 ? '' : 's'}` : '';
   const m = est.margins;
   const margins = m && Number.isFinite(m.run_in_m) ? `; each window adds ${Math.round(m.run_in_m)} m run-in and ${Math.round(m.run_out_m)} m run-out` : '';
-  return `${w} window${w === 1 ? '' : 's'}${runs} = ${j} job${j === 1 ? '' : 's'}, about ${durationText(est.expected_seconds)}${margins}.`;
+  const waves = Number.isFinite(est.wave_jobs) && j > est.wave_jobs ? `; queued in waves of at most ${est.wave_jobs} jobs` : '';
+  return `${w} window${w === 1 ? '' : 's'}${runs} = ${j} job${j === 1 ? '' : 's'}, about ${durationText(est.expected_seconds)}${calibrationText(est.calibration)}${margins}${waves}.`;
 }
 
 /** A study still to finish (queued or running, as a job: state/jobs.js). */
@@ -119,4 +132,16 @@ export function progressText(study) {
   const parts = [`${status}: ${done} of ${total} window run${total === 1 ? '' : 's'} done`];
   if (failed) parts.push(`${failed} failed`);
   return { fraction: Math.max(0, Math.min(1, fraction)), text: parts.join(', ') };
+}
+
+/** StudyOut -> its timing in words: elapsed and the time left at the measured rate while it
+ * runs (timing.remaining_s), the time it took once it is over. */
+export function timingText(study) {
+  const t = (study && study.timing) || {};
+  const p = (study && study.progress) || {};
+  const elapsed = Number.isFinite(t.elapsed_s) ? t.elapsed_s : null;
+  if (!isStudyActive(study)) return elapsed === null ? '' : `took ${durationText(elapsed)}`;
+  if (elapsed === null) return 'waiting for a worker';
+  if (!Number.isFinite(t.remaining_s)) return `elapsed ${durationText(elapsed)} · time left once the first window has finished`;
+  return `elapsed ${durationText(elapsed)} · about ${durationText(t.remaining_s)} left (${p.done} of ${p.total} windows in ${durationText(elapsed)})`;
 }
