@@ -157,6 +157,8 @@ export const api = {
   lineVersions: (id) => request('GET', `/lines/${enc(id)}/versions`),
   createLine: (body) => request('POST', '/lines', body),
   replaceLine: (id, body) => request('PUT', `/lines/${enc(id)}`, body),
+  archiveLine: (id) => request('POST', `/lines/${enc(id)}/archive`),
+  unarchiveLine: (id) => request('POST', `/lines/${enc(id)}/unarchive`),
   recordings: (lineId) => request('GET', `/lines/${enc(lineId)}/recordings`),
   recording: (rid) => request('GET', `/recordings/${enc(rid)}`),
   profile: (rid) => request('GET', `/recordings/${enc(rid)}/profile`),
@@ -174,7 +176,7 @@ export const api = {
   studySectionsCsv: (id) => requestBlob(`/studies/${enc(id)}/sections.csv`),
   studyEnvelope: (id, quantity) => request('GET', `/studies/${enc(id)}/envelope${qs({ quantity })}`),
   cancelStudy: (id) => request('POST', `/studies/${enc(id)}/cancel`),
-  studyReport: (id) => requestBlob(`/studies/${enc(id)}/report`),
+  studyReportLink: (id) => request('GET', `/studies/${enc(id)}/report-link`),
   deleteStudy: (id) => request('DELETE', `/studies/${enc(id)}`),
   // settlement forecast and maintenance plan (issue 13)
   forecastStudy: (id) => request('GET', `/studies/${enc(id)}`),
@@ -185,6 +187,15 @@ export const api = {
   forecastProfiles: (id) => request('GET', `/forecasts/${enc(id)}/profiles`),
   forecasts: (params) => request('GET', `/forecasts${qs(params)}`),
   linePlan: (lineId) => request('GET', `/lines/${enc(lineId)}/plan`),
+  // users and tokens (admin, issue 18); the roles from their one home (GET /roles)
+  roles: () => request('GET', '/roles'),
+  users: () => request('GET', '/users?limit=500'),
+  createUser: (body) => request('POST', '/users', body),
+  setUserRole: (name, role) => request('POST', `/users/${enc(name)}/role`, { role }),
+  disableUser: (name) => request('POST', `/users/${enc(name)}/disable`),
+  enableUser: (name) => request('POST', `/users/${enc(name)}/enable`),
+  tokens: () => request('GET', '/tokens?limit=500'),
+  revokeToken: (id) => request('POST', `/tokens/${enc(id)}/revoke`),
   planLines: () => request('GET', '/lines?limit=500'),
 };
 
