@@ -162,6 +162,7 @@ export const api = {
   recordings: (lineId) => request('GET', `/lines/${enc(lineId)}/recordings`),
   recording: (rid) => request('GET', `/recordings/${enc(rid)}`),
   profile: (rid) => request('GET', `/recordings/${enc(rid)}/profile`),
+  compareRecordings: (lineId, a, b) => request('GET', `/lines/${enc(lineId)}/recordings/compare${qs({ a, b })}`),
   deleteRecording: (rid) => request('DELETE', `/recordings/${enc(rid)}`),
   recordingFormat: () => request('GET', '/recording-format'),
   uploadRecording: (lineId, file, fields, onProgress) => upload(`/lines/${enc(lineId)}/recordings`, file, fields, onProgress),
