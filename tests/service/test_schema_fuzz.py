@@ -39,6 +39,10 @@ _engine.dispose()
 # workers=0: jobs are stored and queued but not run (the fuzz run is about the API surface)
 APP = create_app(Settings(database_url=_URL, workers=0, max_body_bytes=200_000, auto_migrate=False))
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
+# A body over the size limit is refused whole with 413 before it is parsed: for invalid data
+# that is a rejection too (the fuzzer's oversized negative cases, e.g. 600 kB of sections)
+_rejection = schema.config.checks.negative_data_rejection
+_rejection.expected_statuses = [*_rejection.expected_statuses, "413"]
 
 
 @schema.parametrize()
