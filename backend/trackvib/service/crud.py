@@ -351,12 +351,20 @@ def list_section_scopes(session: Session, section_id: str | None = None) -> list
     for lid in {lid for lid, _ in lines}:
         row = latest_line_version(session, lid)
         line_sections[lid] = row.sections if row is not None else []
-    job_sections: dict[int, Any] = {}
-    for jid in {jid for jid, _ in jobs}:
-        job = session.get(JobRow, jid)
-        job_sections[jid] = (job.scenario.data or {}).get("sections") if job is not None else []
+    # one query for the scenarios of every listed job, not one job and scenario load each
+    job_ids = {jid for jid, _ in jobs}
+    scenarios = (
+        session.execute(
+            select(JobRow.id, ScenarioRow.data)
+            .join(ScenarioRow, ScenarioRow.id == JobRow.scenario_id)
+            .where(JobRow.id.in_(job_ids))
+        ).all()
+        if job_ids
+        else []
+    )
+    job_sections: dict[int, Any] = {jid: (data or {}).get("sections") for jid, data in scenarios}
     lines = sorted(lines, key=lambda r: (r[0], _start_of(line_sections[r[0]], r[1]), r[1]))
-    jobs = sorted(jobs, key=lambda r: (-r[0], _start_of(job_sections[r[0]], r[1]), r[1]))
+    jobs = sorted(jobs, key=lambda r: (-r[0], _start_of(job_sections.get(r[0]), r[1]), r[1]))
     return [SectionScope(sid, line_id=lid) for lid, sid in lines] + [
         SectionScope(sid, job_id=jid) for jid, sid in jobs
     ]
