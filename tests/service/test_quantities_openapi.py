@@ -211,13 +211,15 @@ def test_operation_ids_are_short_unique_and_without_path_noise(openapi):
     assert expected <= set(ids)
 
 
-def test_400_and_413_only_where_the_body_is_read(openapi, client):
+def test_413_only_where_the_body_is_read_and_400_for_a_foreign_host_everywhere(openapi, client):
     bodyless = {m.lower() for m in BODYLESS_METHODS}
     seen_body = False
     for path, method, op in _ops(openapi):
         codes = set(op["responses"])
+        assert "400" in codes, (method, path)  # the Host check answers every operation
         if method in bodyless:
-            assert not codes & {"400", "413"}, (method, path)
+            assert "413" not in codes, (method, path)
+            assert "Content-Length" not in op["responses"]["400"]["description"], (method, path)
         else:
             seen_body = True
             assert {"400", "413"} <= codes, (method, path)
@@ -233,3 +235,6 @@ def test_400_and_413_only_where_the_body_is_read(openapi, client):
     assert client.post("/api/v1/scenarios/validate", content=big).status_code == 413
     r = client.post("/api/v1/limit-sets", content=b"{}", headers={"content-length": "x"})
     assert r.status_code == 400
+    # and a GET with a Host the service does not serve gets the documented 400
+    r = client.get("/api/v1/quantities", headers={"host": "evil.example"})
+    assert r.status_code == 400 and r.json()["detail"][0]["type"] == "invalid_host"

@@ -1,6 +1,7 @@
 """What ``/openapi.json`` says beyond FastAPI's defaults: short operationIds, and the error
-responses each operation can really give (400 / 413 from the body-size middleware only on the
-methods it reads the body of, 422 with field-level reasons only where there is input)."""
+responses each operation can really give (400 for a ``Host`` not served on every operation;
+400 / 413 from the body-size middleware only on the methods it reads the body of, 422 with
+field-level reasons only where there is input)."""
 
 from __future__ import annotations
 
@@ -14,8 +15,9 @@ from trackvib.service.schemas import ErrorOut
 
 REF = "#/components/schemas/{model}"
 ERROR_REF = {"$ref": REF.format(model="ErrorOut")}
+HOST_ERROR = "Host header not served here (TRACKVIB_ALLOWED_HOSTS)"
 BODY_ERRORS = {
-    "400": "Invalid Content-Length header",
+    "400": f"Invalid Content-Length header, or {HOST_ERROR[0].lower()}{HOST_ERROR[1:]}",
     "413": "Body larger than TRACKVIB_MAX_BODY_BYTES",
 }
 INPUT_ERROR = "Invalid input, with field-level reasons"
@@ -37,7 +39,8 @@ def _error(description: str) -> dict[str, Any]:
 
 
 def document_errors(schema: dict[str, Any], bodyless_methods: Iterable[str]) -> dict[str, Any]:
-    """Add 400 / 413 to the operations whose body the middleware reads, and give every 422 (the
+    """Add 400 (Host) to every operation, 400 / 413 to the operations whose body the middleware
+    reads, and give every 422 (the
     ones FastAPI adds for operations with parameters or a body) the service's error shape."""
     bodyless = {m.lower() for m in bodyless_methods}
     for ops in schema.get("paths", {}).values():
@@ -47,6 +50,7 @@ def document_errors(schema: dict[str, Any], bodyless_methods: Iterable[str]) -> 
             if method not in bodyless:
                 for code, text in BODY_ERRORS.items():
                     responses.setdefault(code, _error(text))
+            responses.setdefault("400", _error(HOST_ERROR))
             if "422" in responses:
                 content = responses["422"].setdefault("content", {})
                 ref = content.get("application/json", {}).get("schema", {}).get("$ref", "")
