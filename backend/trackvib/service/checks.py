@@ -7,6 +7,8 @@ from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from trackvib.solver.outputs import MAX_WHEEL_FORCE, SECTION_OUTPUTS, OutputSpec
+
 LEVELS = ("alert", "intervention", "immediate_action")  # EN 13848-5 level names, mildest first
 DIRECTIONS = ("above", "below")
 MODES = ("fixed", "en14363", "fraction_of_static")  # how a rule's level numbers are read
@@ -19,20 +21,28 @@ APPLIES_TO = ("response", "geometry")
 class QuantitySpec:
     """One threshold quantity: the single place it is declared. The limit-set schema
     (schemas.LimitQuantities), the result section models, ``GET /api/v1/quantities`` and the
-    checks are all derived from the entries of ``QUANTITIES``."""
+    checks are all derived from the entries of ``QUANTITIES``.
+
+    A response quantity names a solver output (``source``, a key of ``solver/outputs.py``'s
+    ``OUTPUTS``) and takes its envelope and chainage key from it; one whose output is not in
+    the table, has no envelope (no limit line along the track) or no history channel without
+    saying so, or disagrees with it on the unit or the direction fails here, at import."""
 
     name: str  # key in a limit set's ``quantities``
-    source: str  # key of the value in each result section (and in the summary)
+    source: str  # response: the output's key in each result section; geometry: a quality key
     unit: str
     direction: str  # "above": worse when larger; "below": worse when smaller
     label: str
     modes: tuple[str, ...] = ("fixed",)  # allowed comparison modes, see MODES
     contact_loss: bool = False  # a section's contact loss (Q = 0) raises the level
     applies_to: str = "response"  # see APPLIES_TO; geometry: ``source`` is a quality key
-    # the result's per-sleeper envelope this quantity is read from along the track (None: none)
-    envelope: str | None = None
-    # the section key of the chainage where ``source`` was reached (None: not reported)
-    at: str | None = None
+    # the run records no time history of the output (its limits are drawn on no channel)
+    no_channel: bool = False
+    # from the output (response): its per-sleeper envelope, the section key of the chainage
+    # where ``source`` was reached (None: not reported) and its history channel
+    envelope: str | None = field(default=None, init=False)
+    at: str | None = field(default=None, init=False)
+    channel: str | None = field(default=None, init=False)
 
     def __post_init__(self) -> None:
         if self.applies_to not in APPLIES_TO:
@@ -42,6 +52,11 @@ class QuantitySpec:
         unknown = set(self.modes) - set(MODES)
         if unknown or not self.modes:
             raise ValueError(f"{self.name}: modes {self.modes!r} not all in {MODES}")
+        if self.applies_to == "response":
+            out = _output_of(self)
+            object.__setattr__(self, "envelope", out.envelope)
+            object.__setattr__(self, "at", out.at)
+            object.__setattr__(self, "channel", out.channel)
 
     def to_dict(self) -> dict[str, Any]:
         """The entry as served by ``GET /api/v1/quantities``."""
@@ -55,7 +70,25 @@ class QuantitySpec:
             "contact_loss": self.contact_loss,
             "applies_to": self.applies_to,
             "envelope": self.envelope,
+            "channel": self.channel,
         }
+
+
+def _output_of(spec: QuantitySpec) -> OutputSpec:
+    """The solver output a response quantity names, checked against the quantity."""
+    out = SECTION_OUTPUTS.get(spec.source)
+    if out is None:
+        raise ValueError(f"{spec.name}: source {spec.source!r} is no output in solver/outputs.py")
+    if out.envelope is None:
+        raise ValueError(f"{spec.name}: output {out.key} has no envelope to draw its limits on")
+    if (out.channel is None) != spec.no_channel:
+        said = "says no_channel but" if spec.no_channel else "does not say no_channel and"
+        raise ValueError(f"{spec.name}: {said} output {out.key} has channel {out.channel!r}")
+    if out.unit != spec.unit:
+        raise ValueError(f"{spec.name}: unit {spec.unit!r} is not its output's {out.unit!r}")
+    if (out.extreme == "max") != (spec.direction == "above"):
+        raise ValueError(f"{spec.name}: direction {spec.direction!r} on a {out.extreme}imum")
+    return out
 
 
 QUANTITIES: dict[str, QuantitySpec] = {
@@ -67,8 +100,6 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "mm",
             "above",
             "rail deflection",
-            envelope="rail_deflection_mm",
-            at="max_rail_deflection_at_m",
         ),
         QuantitySpec(
             "sleeper_displacement_mm",
@@ -76,7 +107,6 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "mm",
             "above",
             "sleeper displacement",
-            envelope="sleeper_displacement_mm",
         ),
         QuantitySpec(
             "ballast_displacement_mm",
@@ -84,7 +114,6 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "mm",
             "above",
             "ballast displacement",
-            envelope="ballast_displacement_mm",
         ),
         QuantitySpec(
             "wheel_rail_force_kN",
@@ -93,8 +122,6 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "above",
             "peak wheel-rail force",
             ("fixed", "en14363"),
-            envelope="wheel_rail_force_max_kN",
-            at="max_wheel_rail_force_at_m",
         ),
         QuantitySpec(
             "min_wheel_rail_force_kN",
@@ -104,8 +131,6 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "minimum wheel-rail force",
             ("fixed", "fraction_of_static"),
             contact_loss=True,
-            envelope="wheel_rail_force_min_kN",
-            at="min_wheel_rail_force_at_m",
         ),
         QuantitySpec(
             "ballast_pressure_kPa",
@@ -113,7 +138,7 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "kPa",
             "above",
             "ballast pressure",
-            envelope="ballast_pressure_kPa",
+            no_channel=True,
         ),
         QuantitySpec(
             "subgrade_pressure_kPa",
@@ -121,7 +146,7 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "kPa",
             "above",
             "subgrade pressure",
-            envelope="subgrade_pressure_kPa",
+            no_channel=True,
         ),
         # EN 13848 track geometry, checked on a recording's D1 longitudinal level
         # (trackvib.geometry); source = the key in each section of the recording's quality
@@ -269,7 +294,7 @@ def not_assessed_text(section_id: str, coverage: str) -> str:
 
 
 PARTLY_COVERED = "partly covered: the rest was not checked"
-WHEEL_FORCE_ENVELOPE = "wheel_rail_force_max_kN"  # null at a sleeper no wheel passed over
+WHEEL_FORCE_ENVELOPE = MAX_WHEEL_FORCE.envelope  # null at a sleeper no wheel passed over
 
 
 def loaded_sleepers(section: dict[str, Any], envelopes: dict[str, Any] | None) -> list[int]:

@@ -25,10 +25,10 @@ from trackvib.service.checks import (
     LEVELS,
     MODES,
     QUANTITIES,
-    quantities_for,
     rule_problems,
 )
 from trackvib.service.jobs.lifecycle import JOB_STATUSES
+from trackvib.solver.outputs import EXTREMES, OUTPUTS
 
 T = TypeVar("T")
 
@@ -180,6 +180,28 @@ class QuantityOut(BaseModel):
         description="Key of the result's per-sleeper envelope this quantity is read from "
         "(GET /jobs/{id}/envelopes); null: none (geometry)",
     )
+    channel: str | None = Field(
+        None,
+        description="History quantity its limits are drawn on (channels <channel>.<object>, "
+        "GET /jobs/{id}/histories); null: the run records no history of it, or geometry",
+    )
+
+
+class OutputOut(BaseModel):
+    """One solver output per section (GET /api/v1/outputs; solver/outputs.py)."""
+
+    key: str | None = Field(..., description="Key in each result section; null: envelope only")
+    unit: str
+    envelope: str | None = Field(..., description="Key of its per-sleeper envelope; null: none")
+    extreme: Literal[EXTREMES]  # type: ignore[valid-type]
+    label: str
+    channel: str | None = Field(..., description="History quantity it is the extreme of")
+    at: str | None = Field(..., description="Section key of the chainage where it was reached")
+    summary: bool = Field(..., description="Also reported over the whole run in the summary")
+
+
+class OutputsOut(BaseModel):
+    items: list[OutputOut]
 
 
 class QuantitiesOut(BaseModel):
@@ -437,34 +459,32 @@ class CheckOut(BaseModel):
     created_at: datetime
 
 
-def _quantity_values(where: str) -> dict[str, Any]:
-    """One optional number per registered response quantity, under its result key
-    (``source``)."""
-    return {
-        spec.source: (float | None, Field(None, description=f"{spec.label}, {spec.unit}, {where}"))
-        for spec in quantities_for("response").values()
-    }
+def _output_values(where: str, summary: bool = False) -> dict[str, Any]:
+    """One optional number per solver output (solver/outputs.py) under its result key, with
+    the chainage where a section's was reached; ``summary``: only those the summary reports."""
+    fields: dict[str, Any] = {}
+    for o in OUTPUTS:
+        if o.key is None or (summary and not o.summary):
+            continue
+        doc = f"{o.label}, {o.unit}, {where} ({o.extreme}imum)"
+        fields[o.key] = (float | None, Field(None, description=doc))
+        if o.at and not summary:
+            fields[o.at] = (float | None, Field(None, description=f"Chainage of {o.key}, m"))
+    return fields
 
 
 _RESULT_CONFIG = ConfigDict(extra="allow")  # the solver may report more than is listed here
 
-# the fixed fields of the two blocks, then the registry's (which win on a shared key, so a
-# quantity over an already-listed value, e.g. max_pad_force_kN, needs no edit here)
 _SUMMARY_FIELDS: dict[str, Any] = {
     "static_wheel_loads_kN": (list[float], Field(default_factory=list, description="Per wheel")),
-    "max_pad_force_kN": (float | None, None),
     "contact_loss": (bool | None, None),
-    "max_speed_kmh": (float | None, None),
 }
 _SECTION_FIELDS: dict[str, Any] = {
     "id": (str, ...),
     "label": (str | None, None),
     "start_m": (float | None, None),
     "end_m": (float | None, None),
-    "max_static_wheel_load_kN": (float | None, None),
-    "max_pad_force_kN": (float | None, None),
     "contact_loss": (bool | None, None),
-    "max_speed_kmh": (float | None, None),
     "assessed": (bool, Field(True, description="Every wheel passed over the whole section")),
     "covered_from_m": (float | None, Field(None, description="Start of the covered stretch, m")),
     "covered_to_m": (float | None, Field(None, description="End of the covered stretch, m")),
@@ -475,7 +495,7 @@ ResultSummary: type[BaseModel] = create_model(
     "ResultSummary",
     __config__=_RESULT_CONFIG,
     __doc__="Extremes of the whole run (the threshold quantities under their result keys).",
-    **(_SUMMARY_FIELDS | _quantity_values("over the run")),
+    **(_SUMMARY_FIELDS | _output_values("over the run", summary=True)),
 )
 
 ResultSection: type[BaseModel] = create_model(
@@ -483,7 +503,7 @@ ResultSection: type[BaseModel] = create_model(
     __config__=_RESULT_CONFIG,
     __doc__="Extremes in one section; forces while a wheel was inside it (null: none entered). "
     "A section not assessed (no wheel passed all of it) is never OK.",
-    **(_SECTION_FIELDS | _quantity_values("in the section")),
+    **(_SECTION_FIELDS | _output_values("in the section")),
 )
 
 

@@ -10,6 +10,19 @@ import numpy as np
 from . import coverage as cov
 from .engine import RawRun, run
 from .excitation import Excitation, excitation_for
+from .outputs import (
+    MAX_BALLAST_DISPLACEMENT,
+    MAX_BALLAST_PRESSURE,
+    MAX_PAD_FORCE,
+    MAX_RAIL_DEFLECTION,
+    MAX_SLEEPER_DISPLACEMENT,
+    MAX_SPEED,
+    MAX_STATIC_LOAD,
+    MAX_SUBGRADE_PRESSURE,
+    MAX_WHEEL_FORCE,
+    MIN_RAIL_DEFLECTION,
+    MIN_WHEEL_FORCE,
+)
 from .resolve import Resolved, resolve
 from .scenario import Scenario, parse_scenario
 
@@ -120,54 +133,54 @@ def _summaries(res: Resolved, raw: RawRun) -> tuple[dict, list[dict], dict]:
     for sec in res.sections:
         for k in np.flatnonzero((tr.sleeper_x_m >= sec.start_m) & (tr.sleeper_x_m < sec.end_m)):
             sec_of_sleeper[k] = sec.id
+    # the envelope rows (outputs.py names them), unrounded; the section maxima read these
+    rows = {
+        MAX_RAIL_DEFLECTION.envelope: env[0] * mm,
+        MIN_RAIL_DEFLECTION.envelope: env[1] * mm,
+        MAX_SLEEPER_DISPLACEMENT.envelope: env[2] * mm,
+        MAX_BALLAST_DISPLACEMENT.envelope: env[3] * mm,
+        MAX_PAD_FORCE.envelope: env[4] / 1e3,
+        MAX_BALLAST_PRESSURE.envelope: bearing_kPa,
+        MAX_SUBGRADE_PRESSURE.envelope: subgrade_kPa,
+        # max / min of any wheel's contact force binned by its nearest sleeper (null: no wheel)
+        MAX_WHEEL_FORCE.envelope: raw.wheel_force_envelope_N[0] / 1e3,
+        MIN_WHEEL_FORCE.envelope: raw.wheel_force_envelope_N[1] / 1e3,
+    }
     envelopes = {
         "x_m": _pos(tr.sleeper_x_m),
         "section_id": sec_of_sleeper,
-        "rail_deflection_mm": _r(env[0] * mm),
-        "rail_deflection_min_mm": _r(env[1] * mm),
-        "sleeper_displacement_mm": _r(env[2] * mm),
-        "ballast_displacement_mm": _r(env[3] * mm),
-        "pad_force_kN": _r(env[4] / 1e3),
-        "ballast_pressure_kPa": _r(bearing_kPa),
-        "subgrade_pressure_kPa": _r(subgrade_kPa),
-        # max / min of any wheel's contact force binned by its nearest sleeper (null: no wheel)
-        "wheel_rail_force_max_kN": _r(raw.wheel_force_envelope_N[0] / 1e3),
-        "wheel_rail_force_min_kN": _r(raw.wheel_force_envelope_N[1] / 1e3),
+        **{key: _r(row) for key, row in rows.items()},
     }
     static_kN = raw.static_wheel_loads_N / 1e3
     contact_loss = bool(raw.force_extremes_N[1] <= 0.0 and res.vehicle.kind != "moving_load")
+
+    # the outputs that are their envelope's largest value over the section's sleepers
+    from_envelope = (
+        MAX_SLEEPER_DISPLACEMENT,
+        MAX_BALLAST_DISPLACEMENT,
+        MAX_PAD_FORCE,
+        MAX_BALLAST_PRESSURE,
+        MAX_SUBGRADE_PRESSURE,
+    )
 
     def maxima(mask, rail_max_m):
         # rail deflection: the true peak (rail nodes and contact points), not the envelope
         # above the sleepers, which is kept for plotting
         if not mask.any():
-            return dict.fromkeys(
-                (
-                    "max_rail_deflection_mm",
-                    "max_sleeper_displacement_mm",
-                    "max_ballast_displacement_mm",
-                    "max_pad_force_kN",
-                    "max_ballast_pressure_kPa",
-                    "max_subgrade_pressure_kPa",
-                )
-            )
+            return dict.fromkeys(o.key for o in (MAX_RAIL_DEFLECTION, *from_envelope))
         return {
-            "max_rail_deflection_mm": _sig(rail_max_m * mm) if np.isfinite(rail_max_m) else None,
-            "max_sleeper_displacement_mm": _sig(env[2, mask].max() * mm),
-            "max_ballast_displacement_mm": _sig(env[3, mask].max() * mm),
-            "max_pad_force_kN": _sig(env[4, mask].max() / 1e3),
-            "max_ballast_pressure_kPa": _sig(bearing_kPa[mask].max()),
-            "max_subgrade_pressure_kPa": _sig(subgrade_kPa[mask].max()),
+            MAX_RAIL_DEFLECTION.key: _sig(rail_max_m * mm) if np.isfinite(rail_max_m) else None,
+            **{o.key: _sig(rows[o.envelope][mask].max()) for o in from_envelope},
         }
 
     speeds = res.speed_m_per_s(raw.time_s) * 3.6
     summary = {
         "static_wheel_loads_kN": _r(static_kN),
-        "max_wheel_rail_force_kN": _sig(raw.force_extremes_N[0] / 1e3),
-        "min_wheel_rail_force_kN": _sig(raw.force_extremes_N[1] / 1e3),
+        MAX_WHEEL_FORCE.key: _sig(raw.force_extremes_N[0] / 1e3),
+        MIN_WHEEL_FORCE.key: _sig(raw.force_extremes_N[1] / 1e3),
         **maxima(np.ones(tr.sleeper_x_m.size, dtype=bool), raw.rail_max_m[-1]),
         "contact_loss": contact_loss,
-        "max_speed_kmh": _sig(speeds.max()),
+        MAX_SPEED.key: _sig(speeds.max()),
     }
     sections = []
     for i, sec in enumerate(res.sections):
@@ -184,15 +197,15 @@ def _summaries(res: Resolved, raw: RawRun) -> tuple[dict, list[dict], dict]:
                 "label": sec.label,
                 "start_m": sec.start_m,
                 "end_m": sec.end_m,
-                "max_wheel_rail_force_kN": _sig(fmax / 1e3) if entered else None,
-                "min_wheel_rail_force_kN": _sig(fmin / 1e3) if entered else None,
-                "max_static_wheel_load_kN": _sig(static_kN.max()),
+                MAX_WHEEL_FORCE.key: _sig(fmax / 1e3) if entered else None,
+                MIN_WHEEL_FORCE.key: _sig(fmin / 1e3) if entered else None,
+                MAX_STATIC_LOAD.key: _sig(static_kN.max()),
                 "contact_loss": bool(entered and fmin <= 0.0 and res.vehicle.kind != "moving_load"),
-                "max_speed_kmh": summary["max_speed_kmh"],
+                MAX_SPEED.key: summary[MAX_SPEED.key],
                 **maxima(mask, raw.rail_max_m[i]),
-                "max_wheel_rail_force_at_m": _chainage(fmax_at) if entered else None,
-                "min_wheel_rail_force_at_m": _chainage(fmin_at) if entered else None,
-                "max_rail_deflection_at_m": rail_at,
+                MAX_WHEEL_FORCE.at: _chainage(fmax_at) if entered else None,
+                MIN_WHEEL_FORCE.at: _chainage(fmin_at) if entered else None,
+                MAX_RAIL_DEFLECTION.at: rail_at,
             }
         )
     return summary, sections, envelopes
@@ -223,7 +236,7 @@ def _histories(res: Resolved, raw: RawRun) -> dict:
             _pos(row)
             for row in raw.leading_position_m[None, :] - res.vehicle.wheel_offset_m[:, None]
         ],
-        "wheel_rail_force_kN": _rows(raw.wheel_force_N.T / 1e3),
+        MAX_WHEEL_FORCE.channel: _rows(raw.wheel_force_N.T / 1e3),
         "vehicle": vehicle,
         "monitored": {
             "x_m": _pos(raw.monitored_x_m),
@@ -292,8 +305,8 @@ def flatten_histories(histories: dict) -> dict[str, list]:
     }
     for i, row in enumerate(histories.get("wheel_position_m", [])):
         out[f"wheel_position_m.wheel_{i + 1}"] = row
-    for i, row in enumerate(histories["wheel_rail_force_kN"]):
-        out[f"wheel_rail_force_kN.wheel_{i + 1}"] = row
+    for i, row in enumerate(histories[MAX_WHEEL_FORCE.channel]):
+        out[f"{MAX_WHEEL_FORCE.channel}.wheel_{i + 1}"] = row
     objects = {"car_body_": "car", "bogie_": "bogie", "wheel_": "wheel"}
     for key, rows in histories.get("vehicle", {}).items():
         obj = next(o for prefix, o in objects.items() if key.startswith(prefix))

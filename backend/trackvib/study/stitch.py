@@ -10,35 +10,18 @@ import math
 
 import numpy as np
 
+from trackvib.solver.outputs import ENVELOPE_KEYS, SECTION_OUTPUTS
+
 from .scenario import TOL_M
 from .windows import Window
 
-# Section values taken as the largest over the pieces, each with its chainage key if any.
-SECTION_MAXIMA = {
-    "max_wheel_rail_force_kN": "max_wheel_rail_force_at_m",
-    "max_rail_deflection_mm": "max_rail_deflection_at_m",
-    "max_sleeper_displacement_mm": None,
-    "max_ballast_displacement_mm": None,
-    "max_pad_force_kN": None,
-    "max_ballast_pressure_kPa": None,
-    "max_subgrade_pressure_kPa": None,
-    "max_static_wheel_load_kN": None,
-    "max_speed_kmh": None,
-}
+# Section values taken as the largest over the pieces, each with its chainage key if any
+# (solver/outputs.py is the list) ...
+SECTION_MAXIMA = {k: o.at for k, o in SECTION_OUTPUTS.items() if o.extreme == "max"}
 # ... and the smallest.
-SECTION_MINIMA = {"min_wheel_rail_force_kN": "min_wheel_rail_force_at_m"}
+SECTION_MINIMA = {k: o.at for k, o in SECTION_OUTPUTS.items() if o.extreme == "min"}
 # Envelope quantities along the chainage (result ``envelopes`` keys besides x_m, section_id).
-ENVELOPE_QUANTITIES = (
-    "rail_deflection_mm",
-    "rail_deflection_min_mm",
-    "sleeper_displacement_mm",
-    "ballast_displacement_mm",
-    "pad_force_kN",
-    "ballast_pressure_kPa",
-    "subgrade_pressure_kPa",
-    "wheel_rail_force_max_kN",
-    "wheel_rail_force_min_kN",
-)
+ENVELOPE_QUANTITIES = ENVELOPE_KEYS
 
 
 def _own_pieces(pieces: list[tuple[Window, dict]], section_id: str):

@@ -4,7 +4,8 @@ from fastapi import APIRouter
 
 from trackvib.service.api.deps import AS_VIEWER
 from trackvib.service.checks import quantities_catalogue
-from trackvib.service.schemas import QuantitiesOut
+from trackvib.service.schemas import OutputsOut, QuantitiesOut
+from trackvib.solver.outputs import outputs_catalogue
 
 router = APIRouter(tags=["limit sets"], dependencies=AS_VIEWER)
 
@@ -16,3 +17,12 @@ router = APIRouter(tags=["limit sets"], dependencies=AS_VIEWER)
 )
 def list_quantities() -> dict:
     return quantities_catalogue()
+
+
+@router.get(
+    "/outputs",
+    response_model=OutputsOut,
+    summary="The solver's per-section outputs: key, unit, envelope, max or min, label, channel",
+)
+def list_outputs() -> dict:
+    return outputs_catalogue()
