@@ -5,7 +5,10 @@ serves it (GET /api/v1/outputs)."""
 
 from __future__ import annotations
 
+import json
 import math
+import re
+from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
@@ -19,6 +22,8 @@ from trackvib.service.settings import Settings
 from trackvib.solver import flatten_histories
 from trackvib.solver.outputs import ENVELOPE_KEYS, OUTPUTS, SECTION_OUTPUTS, OutputSpec
 from trackvib.study import stitch
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -167,3 +172,28 @@ def test_the_result_section_model_lists_every_output(client):
     summary = doc["components"]["schemas"]["ResultSummary"]["properties"]
     assert {k for k, o in SECTION_OUTPUTS.items() if o.summary} <= set(summary)
     assert "max_static_wheel_load_kN" not in summary
+
+
+def test_the_dashboard_s_fixtures_are_the_served_lists(client):
+    """frontend/tests/outputs.test.mjs reads these files as GET /outputs and GET /quantities."""
+    fixtures = REPO / "frontend" / "tests" / "fixtures"
+    for name, path in (("outputs", "/api/v1/outputs"), ("quantities", "/api/v1/quantities")):
+        served = client.get(path).json()
+        assert json.loads((fixtures / f"{name}.json").read_text()) == served, name
+
+
+# the dashboard modules that typed the output keys (issue 20); they read GET /outputs now
+JS_READING_THE_TABLE = (
+    "frontend/js/components/lines/sectionPanel.js",
+    "frontend/js/ui.js",
+    "frontend/js/components/result/envelopes.js",
+)
+
+
+def test_the_dashboard_types_no_output_key():
+    names = {n for o in OUTPUTS for n in (o.key, o.envelope, o.channel, o.at) if n}
+    assert "rail_deflection_min_mm" in names and "max_rail_deflection_at_m" in names
+    for rel in JS_READING_THE_TABLE:
+        text = (REPO / rel).read_text()
+        typed = sorted(n for n in names if re.search(rf"(?<![\w]){re.escape(n)}(?![\w])", text))
+        assert not typed, f"{rel} types {typed}: read them from GET /api/v1/outputs"

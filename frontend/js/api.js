@@ -113,6 +113,7 @@ export const api = {
   me: () => request('GET', '/auth/me'),
   presets: () => request('GET', '/presets'),
   quantities: () => request('GET', '/quantities'),
+  outputs: () => request('GET', '/outputs'),
   defectTypes: () => request('GET', '/defect-types'),
   statuses: () => request('GET', '/statuses'),
   validate: (scenario, opts) => request('POST', '/scenarios/validate', scenario, opts),

@@ -1,8 +1,9 @@
 // The lists the service owns, read once per page load: threshold quantities and levels
-// (GET /quantities), defect types and their schemas (GET /defect-types), job and alert statuses
+// (GET /quantities), the solver's per-section outputs (GET /outputs), defect types and their schemas (GET /defect-types), job and alert statuses
 // (GET /statuses). A list that cannot be read is reported by the page that needs it.
 import { api } from './api.js';
 import { quantityMap } from './state/quantities.js';
+import { outputList } from './state/outputs.js';
 import { defectCatalog } from './state/defects.js';
 import { setLevels } from './state/levels.js';
 
@@ -24,6 +25,11 @@ export function loadQuantities() {
   });
 }
 
+/** [{key, unit, envelope, extreme, label, channel, at, summary}] (state/outputs.js) */
+export function loadOutputs() {
+  return once('outputs', async () => outputList(await api.outputs()));
+}
+
 /** {type -> {type, label, description, fields}} (state/defects.js) */
 export function loadDefectTypes() {
   return once('defects', async () => defectCatalog(await api.defectTypes()));
@@ -37,8 +43,9 @@ export function loadStatuses() {
   });
 }
 
-/** The quantities, or an empty registry when the service does not list them (the page then
- * shows the names the rows carry; `error` says why). */
+/** The quantities and the outputs, or an empty registry when the service does not list them
+ * (the page then shows the names the rows carry; `error` says why). */
 export async function quantitiesOrEmpty() {
-  try { return { ...(await loadQuantities()), error: null }; } catch (err) { return { quantities: new Map(), levels: [], error: err }; }
+  const outputs = loadOutputs().catch(() => []);
+  try { return { ...(await loadQuantities()), outputs: await outputs, error: null }; } catch (err) { return { quantities: new Map(), levels: [], outputs: await outputs, error: err }; }
 }

@@ -1,5 +1,6 @@
 // DOM and formatting helpers shared by every page.
 import { normLevel } from './state/levels.js';
+import { outputLabel } from './state/outputs.js';
 
 /** el('div.cls#id', {attrs}, ...children) — small hyperscript. */
 export function el(tag, attrs, ...children) {
@@ -232,25 +233,20 @@ export function debounce(fn, ms) {
   return wrapped;
 }
 
-/** Human name of a history channel's or an envelope's quantity (e.g. wheel_rail_force_kN); the
- * checked quantities are named by GET /quantities instead. */
-export function prettyQuantity(q) {
+/** Human name and unit of a history channel's or an envelope's quantity: the solver's outputs
+ * (GET /outputs, state/outputs.js) name the envelopes; the vehicle's channels are named here;
+ * any other name is read from its words and unit suffix. The checked quantities are named by
+ * GET /quantities instead. */
+export function prettyQuantity(q, outputs = []) {
+  const listed = outputLabel(outputs, q);
+  if (listed) return listed;
   const map = {
-    wheel_rail_force_kN: ['Wheel-rail force', 'kN'],
-    rail_deflection_mm: ['Rail deflection', 'mm'],
-    rail_deflection_min_mm: ['Rail deflection (min, uplift)', 'mm'],
-    sleeper_displacement_mm: ['Sleeper displacement', 'mm'],
-    ballast_displacement_mm: ['Ballast displacement', 'mm'],
-    pad_force_kN: ['Rail pad force', 'kN'],
-    ballast_pressure_kPa: ['Ballast pressure', 'kPa'],
-    subgrade_pressure_kPa: ['Subgrade pressure', 'kPa'],
     car_body_displacement_mm: ['Car body displacement', 'mm'],
     car_body_acceleration_m_per_s2: ['Car body acceleration', 'm/s²'],
     bogie_displacement_mm: ['Bogie displacement', 'mm'],
     bogie_acceleration_m_per_s2: ['Bogie acceleration', 'm/s²'],
     wheel_displacement_mm: ['Wheel displacement', 'mm'],
     wheel_acceleration_m_per_s2: ['Wheel acceleration', 'm/s²'],
-    rail_displacement_mm: ['Rail displacement', 'mm'],
     rail_velocity_m_per_s: ['Rail velocity', 'm/s'],
     rail_acceleration_m_per_s2: ['Rail acceleration', 'm/s²'],
     sleeper_acceleration_m_per_s2: ['Sleeper acceleration', 'm/s²'],

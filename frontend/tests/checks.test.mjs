@@ -4,7 +4,7 @@ import {
   NOT_ASSESSED, checkLevel, limitsOf, coverageText, worstBySection, worstFor, worstOrNotAssessed, strictestLimits, newestFirst, directionText,
 } from '../js/state/checks.js';
 import { levelRank, worstLevel, setLevels, levels, DEFAULT_LEVELS } from '../js/state/levels.js';
-import { quantityMap, quantityBySource, quantitiesOnChannel, quantityLabel } from '../js/state/quantities.js';
+import { quantityMap, quantityBySource, quantityLabel } from '../js/state/quantities.js';
 import { checksCsv, envelopesCsv, csvField } from '../js/state/csv.js';
 import { jobDuration } from '../js/state/jobs.js';
 import { plausibilityWarnings, PLAUSIBLE } from '../js/state/plausibility.js';
@@ -62,7 +62,7 @@ test('newest checks first, by time then job id', () => {
   assert.deepEqual(newestFirst(l).map((c) => c.job_id), [3, 2, 1]);
 });
 
-test('quantities from GET /quantities: by source, on a history channel, labels', () => {
+test('quantities from GET /quantities: by source, labels', () => {
   const q = quantityMap({ items: [
     { name: 'rail_deflection_mm', label: 'rail deflection', unit: 'mm', direction: 'above', source: 'max_rail_deflection_mm', modes: ['fixed'] },
     { name: 'wheel_rail_force_kN', label: 'peak wheel-rail force', unit: 'kN', direction: 'above', source: 'max_wheel_rail_force_kN', modes: ['fixed', 'en14363'] },
@@ -70,7 +70,6 @@ test('quantities from GET /quantities: by source, on a history channel, labels',
   ], levels: DEFAULT_LEVELS });
   assert.equal(quantityBySource(q, 'max_rail_deflection_mm').name, 'rail_deflection_mm');
   assert.equal(quantityBySource(q, 'nothing'), null);
-  assert.deepEqual(quantitiesOnChannel(q, 'wheel_rail_force_kN').map((x) => x.name), ['wheel_rail_force_kN', 'min_wheel_rail_force_kN']);
   assert.equal(quantityLabel(q, 'rail_deflection_mm'), 'Rail deflection');
   assert.equal(quantityLabel(new Map(), 'x_mm'), 'X_mm');
 });
@@ -131,16 +130,4 @@ test('a level on a partly covered section counts (exceedances are never hidden),
   assert.equal(worstOrNotAssessed([checks[2]]), NOT_ASSESSED);
   assert.equal(worstOrNotAssessed([checks[2], partly]), 'immediate_action');
   assert.equal(checksCsv([partly]).split(/\r?\n/)[1].split(',').slice(-2).join(','), 'immediate_action,false');
-});
-
-test('quantityByEnvelope: the quantity read from an envelope, from the served list', async () => {
-  const { quantityByEnvelope } = await import('../js/state/quantities.js');
-  const reg = quantityMap({ items: [
-    { name: 'wheel_rail_force_kN', envelope: 'wheel_rail_force_max_kN' },
-    { name: 'rail_deflection_mm', envelope: 'rail_deflection_mm' },
-    { name: 'longitudinal_level_sd_mm', envelope: null },
-  ] });
-  assert.equal(quantityByEnvelope(reg, 'wheel_rail_force_max_kN').name, 'wheel_rail_force_kN');
-  assert.equal(quantityByEnvelope(reg, 'rail_deflection_mm').name, 'rail_deflection_mm');
-  assert.equal(quantityByEnvelope(reg, 'pad_force_kN'), null);
 });

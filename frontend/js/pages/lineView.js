@@ -34,8 +34,9 @@ export async function render(main, params) {
   main.appendChild(loading(`Loading line ${id}…`));
   let line;
   let recs;
+  let outputs = [];
   try {
-    await quantitiesOrEmpty(); // the service's levels, for the limit lines
+    ({ outputs } = await quantitiesOrEmpty()); // the service's levels (limit lines), the outputs
     [line, recs] = await Promise.all([api.line(id, params.version), api.recordings(id).then(items)]);
   } catch (err) {
     clear(main).appendChild(errorBox(err, `Could not load line ${id}`, reloadRoute));
@@ -120,7 +121,7 @@ export async function render(main, params) {
     const qa = quality && (quality.sections || []).find((x) => x.section_id === sid);
     const si = studySections && studySections.find((x) => x.section_id === sid);
     const ci = cmpSections && cmpSections.find((x) => x.section_id === sid);
-    const panel = sectionPanel({ lineId: line.id, section: s, quality: qa || null, hasRecording: !!quality, studyItem: si || null, studyId: q.study, compareItem: ci || null, compareId: cmpId, onClose: () => clear(sectionBox) });
+    const panel = sectionPanel({ lineId: line.id, section: s, quality: qa || null, hasRecording: !!quality, studyItem: si || null, studyId: q.study, compareItem: ci || null, compareId: cmpId, outputs, onClose: () => clear(sectionBox) });
     clear(sectionBox).appendChild(panel);
     panel.focus();
     panel.scrollIntoView({ block: 'nearest' });

@@ -26,7 +26,7 @@ export async function render(main, params) {
   let stopped = false;
   let timer = null;
   const plots = [];
-  const { quantities } = await quantitiesOrEmpty();
+  const { quantities, outputs } = await quantitiesOrEmpty();
 
   main.appendChild(loading(`Loading job ${id}…`));
   let job;
@@ -235,8 +235,8 @@ export async function render(main, params) {
 
     plots.push(forceDiv, chanDiv, envDiv, trackDiv);
     const isStopped = () => stopped;
-    loadHistories({ id, forceDiv, xSel, picker, chanDiv, checks, fullRange: forcePanel._fullRange, inputs, quantities, stopped: isStopped });
-    loadEnvelopes({ id, envDiv, envSel, checks, secList, quantities, stopped: isStopped });
+    loadHistories({ id, forceDiv, xSel, picker, chanDiv, checks, fullRange: forcePanel._fullRange, inputs, quantities, outputs, stopped: isStopped });
+    loadEnvelopes({ id, envDiv, envSel, checks, secList, quantities, outputs, stopped: isStopped });
     drawTrack({ div: trackDiv, list: defectList, inputs, secList, secLevels, scenario: job.scenario });
   }
 

@@ -4,17 +4,14 @@ import { api } from '../../api.js';
 import { el, clear, errorBox, prettyQuantity, levels, LEVEL_COLOR } from '../../ui.js';
 import { newPlot, plotMessage, baseLayout, axis, sectionBands, PALETTE, LIMIT_SHORT, LIMIT_DASH } from '../plots.js';
 import { limitsOf, bandLabel } from '../../state/checks.js';
-import { quantityByEnvelope } from '../../state/quantities.js';
+import { envelopeChoices, limitQuantityOfEnvelope } from '../../state/outputs.js';
 
-/** Name and unit of an envelope: the checked quantity's (GET /quantities, read from that
- * envelope) when there is one, else the name's own words. */
-function envelopeName(quantities, q) {
-  const reg = quantityByEnvelope(quantities, q);
-  if (reg) return { name: reg.label.charAt(0).toUpperCase() + reg.label.slice(1), unit: reg.unit };
-  return prettyQuantity(q);
+/** Name and unit of an envelope: its output's (GET /outputs), else the name's own words. */
+function envelopeName(outputs, q) {
+  return prettyQuantity(q, outputs);
 }
 
-export async function loadEnvelopes({ id, envDiv, envSel, checks, secList, quantities = new Map(), stopped }) {
+export async function loadEnvelopes({ id, envDiv, envSel, checks, secList, quantities = new Map(), outputs = [], stopped }) {
   let env;
   try {
     env = await api.envelopes(id);
@@ -25,31 +22,41 @@ export async function loadEnvelopes({ id, envDiv, envSel, checks, secList, quant
   if (stopped()) return;
   if (env && env.envelopes && !env.x_m) env = env.envelopes;
   const x = env.x_m || [];
-  const qs = Object.keys(env).filter((k) => k !== 'x_m' && k !== 'section_id' && !/_min_/.test(k) && Array.isArray(env[k]) && typeof env[k][0] === 'number');
+  const numeric = Object.keys(env).filter((k) => k !== 'x_m' && k !== 'section_id' && Array.isArray(env[k]) && env[k].some((v) => typeof v === 'number'));
+  // one choice per envelope, its minimum (same history channel) drawn with it (GET /outputs)
+  const choices = envelopeChoices(outputs, numeric);
+  const minOf = Object.fromEntries(choices.map((c) => [c.key, c.minKey]));
   clear(envSel);
-  for (const q of qs) { const p = envelopeName(quantities, q); envSel.appendChild(el('option', { value: q }, `${p.name} [${p.unit}]`)); }
-  if (qs.includes('rail_deflection_mm')) envSel.value = 'rail_deflection_mm';
+  for (const c of choices) { const p = envelopeName(outputs, c.key); envSel.appendChild(el('option', { value: c.key }, `${p.name} [${p.unit}]`)); }
+  // first shown: the envelope of the first checked quantity the result has
+  const first = [...quantities.values()].map((qq) => qq.envelope).find((k) => k && minOf[k] !== undefined);
+  if (first) envSel.value = first;
   function draw() {
     const q = envSel.value;
     if (!q || !x.length) { plotMessage(envDiv, el('div.empty', 'No envelope data in this result.')); return; }
-    const p = envelopeName(quantities, q);
-    // the quantity checked on this envelope (GET /quantities "envelope"); none: "not checked"
-    const reg = quantityByEnvelope(quantities, q);
+    const p = envelopeName(outputs, q);
+    // the quantity checked on this envelope's output (GET /outputs, /quantities); none: "not checked"
+    const reg = limitQuantityOfEnvelope(quantities, outputs, q);
     const qChecks = reg ? checks.filter((c) => c.quantity === reg.name) : [];
     const levelOf = (s) => bandLabel(checks, s, reg && reg.name);
     const traces = [{ type: 'scatter', mode: 'lines+markers', name: `${p.name} (max over run)`, x, y: env[q], line: { color: PALETTE[0], width: 1.6 }, marker: { size: 3 } }];
-    const minKey = q.replace(/_(mm|kN|kPa)$/, '_min_$1');
-    if (env[minKey]) traces.push({ type: 'scatter', mode: 'lines', name: `${p.name} (min over run)`, x, y: env[minKey], line: { color: '#7b8fa1', width: 1, dash: 'dot' } });
-    // limit lines per section (segments), one trace per level so the legend names it
-    for (const lvl of levels()) {
-      const xs = []; const ys = [];
-      for (const c of qChecks) {
-        const lim = limitsOf(c)[lvl];
-        const s = secList.find((t) => t.id === c.section_id);
-        if (typeof lim !== 'number' || !s) continue;
-        xs.push(s.start_m, s.end_m, null); ys.push(lim, lim, null);
+    const minKey = minOf[q];
+    if (minKey && env[minKey]) traces.push({ type: 'scatter', mode: 'lines', name: `${envelopeName(outputs, minKey).name} (min over run)`, x, y: env[minKey], line: { color: '#7b8fa1', width: 1, dash: 'dot' } });
+    // limit lines per section (segments), one trace per level so the legend names it; those of
+    // the quantity checked on the minimum drawn with it get a "min." prefix
+    const minReg = minKey && env[minKey] ? limitQuantityOfEnvelope(quantities, outputs, minKey) : null;
+    const limitSets = [[qChecks, ''], [minReg ? checks.filter((c) => c.quantity === minReg.name) : [], 'min. ']];
+    for (const [list, prefix] of limitSets) {
+      for (const lvl of levels()) {
+        const xs = []; const ys = [];
+        for (const c of list) {
+          const lim = limitsOf(c)[lvl];
+          const s = secList.find((t) => t.id === c.section_id);
+          if (typeof lim !== 'number' || !s) continue;
+          xs.push(s.start_m, s.end_m, null); ys.push(lim, lim, null);
+        }
+        if (xs.length) traces.push({ type: 'scatter', mode: 'lines', name: `${prefix}${LIMIT_SHORT[lvl]} limit`, x: xs, y: ys, line: { color: LEVEL_COLOR[lvl], dash: LIMIT_DASH[lvl], width: prefix ? 1.1 : 1.6 }, connectgaps: false, hoverinfo: 'y+name' });
       }
-      if (xs.length) traces.push({ type: 'scatter', mode: 'lines', name: `${LIMIT_SHORT[lvl]} limit`, x: xs, y: ys, line: { color: LEVEL_COLOR[lvl], dash: LIMIT_DASH[lvl], width: 1.6 }, connectgaps: false, hoverinfo: 'y+name' });
     }
     const bands = sectionBands(secList, levelOf);
     const layout = baseLayout({

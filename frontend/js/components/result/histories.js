@@ -8,11 +8,11 @@ import {
   valueRange, FORCE_QUANTITY,
 } from '../../state/histories.js';
 import { strictestLimits } from '../../state/checks.js';
-import { quantitiesOnChannel } from '../../state/quantities.js';
+import { quantitiesOnChannel } from '../../state/outputs.js';
 
 const MAX_POINTS = 3000; // per channel; the service keeps each bucket's min and max
 
-export async function loadHistories({ id, forceDiv, xSel, picker, chanDiv, checks, fullRange, inputs, quantities, stopped }) {
+export async function loadHistories({ id, forceDiv, xSel, picker, chanDiv, checks, fullRange, inputs, quantities, outputs = [], stopped }) {
   // Ask only for what is drawn: first the leading wheel's position (which also lists the
   // available channels), then the wheel forces; other channels load when picked.
   const points = Math.max(500, Math.min(MAX_POINTS, Math.round((forceDiv.clientWidth || 1200) * 1.6)));
@@ -33,8 +33,9 @@ export async function loadHistories({ id, forceDiv, xSel, picker, chanDiv, check
   }
   if (stopped()) return;
   const forceCh = h.available.filter((c) => quantityOf(c) === FORCE_QUANTITY);
-  // the limits of the quantities checked on the wheel-rail force (peak: "above", minimum: "below")
-  const onForce = quantitiesOnChannel(quantities, FORCE_QUANTITY).map((q) => ({
+  // the limits of the quantities checked on the wheel-rail force (peak: "above", minimum: "below"):
+  // those whose output has this history channel (GET /outputs)
+  const onForce = quantitiesOnChannel(quantities, outputs, FORCE_QUANTITY).map((q) => ({
     prefix: q.direction === 'below' ? 'min.' : 'peak', ...strictestLimits(checks, q.name),
   }));
 
@@ -86,7 +87,7 @@ export async function loadHistories({ id, forceDiv, xSel, picker, chanDiv, check
   clear(picker);
   if (!groups.size) { picker.appendChild(el('span.muted', 'No vehicle or monitored-point channels.')); }
   for (const [q, chans] of groups) {
-    const p = prettyQuantity(q);
+    const p = prettyQuantity(q, outputs);
     const g = el('div.grp', el('div.grp-title', `${p.name}${p.unit ? ` [${p.unit}]` : ''}`));
     for (const c of chans) {
       const cb = el('input', { type: 'checkbox', value: c, 'data-testid': `ch-${c}` });
@@ -113,7 +114,7 @@ export async function loadHistories({ id, forceDiv, xSel, picker, chanDiv, check
     const layout = baseLayout({ xaxis: axis('time [s]', { anchor: `y${n === 1 ? '' : n}` }), height: 110 + 190 * n, showlegend: true });
     const traces = [];
     qs.forEach((q, k) => {
-      const p = prettyQuantity(q);
+      const p = prettyQuantity(q, outputs);
       const name = k === 0 ? 'yaxis' : `yaxis${k + 1}`;
       const top = 1 - k * (hgt + gap);
       layout[name] = axis(`${p.name.replace(/ (displacement|acceleration|velocity)$/, '\n$1')} [${p.unit}]`.replace('\n', '<br>'), { domain: [Math.max(0, top - hgt), top] });
