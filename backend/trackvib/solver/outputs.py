@@ -84,10 +84,15 @@ MAX_RAIL_DEFLECTION = OutputSpec(
     "rail_displacement_mm",
     at="max_rail_deflection_at_m",
 )
+# the rail's uplift: an envelope row only (no section reports a smallest rail deflection)
 MIN_RAIL_DEFLECTION = OutputSpec(
-    None, "mm", "rail_deflection_min_mm", "min", "rail deflection (min, uplift)",
+    None,
+    "mm",
+    "rail_deflection_min_mm",
+    "min",
+    "rail deflection (min, uplift)",
     "rail_displacement_mm",
-)  # fmt: skip
+)
 MAX_SLEEPER_DISPLACEMENT = OutputSpec(
     "max_sleeper_displacement_mm",
     "mm",
