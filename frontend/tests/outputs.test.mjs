@@ -61,10 +61,10 @@ test('the quantities on the wheel-rail force channel: peak and minimum, by their
   assert.deepEqual(quantitiesOnChannel(quantities, outputs, 'car_body_acceleration_m_per_s2'), []);
 });
 
-test('table columns: the outputs the rows carry, the worst per output by its extreme', () => {
+test('table columns: the response outputs the rows carry (no speed), the worst per output by its extreme', () => {
   const rows = [
     { max_wheel_rail_force_kN: 120, min_wheel_rail_force_kN: 40, max_rail_deflection_mm: 1.2 },
-    { max_wheel_rail_force_kN: 150, min_wheel_rail_force_kN: 20, max_rail_deflection_mm: null },
+    { max_wheel_rail_force_kN: 150, min_wheel_rail_force_kN: 20, max_rail_deflection_mm: null, max_speed_kmh: 100 },
   ];
   const cols = outputColumns(outputs, rows);
   assert.deepEqual(cols.map((c) => c.key), ['max_wheel_rail_force_kN', 'min_wheel_rail_force_kN', 'max_rail_deflection_mm']);

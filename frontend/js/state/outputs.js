@@ -25,11 +25,12 @@ export function outputName(o) {
   return { name: t.charAt(0).toUpperCase() + t.slice(1), unit: o.unit || '' };
 }
 
-/** Table columns for rows carrying section outputs: every output with a key that some row has
- * a number under ([{key, extreme, title}], title "label [unit]"). */
+/** Table columns for rows carrying section outputs: the track's response, every output with a
+ * key and an envelope that some row has a number under (not the static load or the speed:
+ * inputs of the run) ([{key, extreme, title}], title "label [unit]"). */
 export function outputColumns(outputs, rows) {
   return sectionOutputs(outputs)
-    .filter((o) => rows.some((r) => r && Number.isFinite(r[o.key])))
+    .filter((o) => o.envelope && rows.some((r) => r && Number.isFinite(r[o.key])))
     .map((o) => { const p = outputName(o); return { key: o.key, extreme: o.extreme, title: `${p.name} [${p.unit}]` }; });
 }
 
