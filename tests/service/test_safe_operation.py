@@ -107,6 +107,66 @@ def test_second_instance_refuses_and_leaves_the_first_ones_job_alone(fresh_db, t
         first.stop()
 
 
+def _second_serve(database: str) -> subprocess.CompletedProcess:
+    """`serve` on ``database`` (a path string, as the user gave it), no workers; it must exit
+    by itself (a second instance that starts serving is killed and fails the test)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "trackvib.service", "serve", "--port", str(free_port())],
+        cwd=REPO,
+        env=_env(Path(database), TRACKVIB_WORKERS="0"),  # the path is not resolved
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        out, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, 9)
+        out, err = proc.communicate()
+        raise AssertionError(f"a second serve on {database} kept running: {out}{err}") from None
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+
+
+def _refused(second: subprocess.CompletedProcess, first: Service) -> None:
+    assert second.returncode == 1, second.stdout + second.stderr
+    assert "another trackvib instance" in second.stderr, second.stderr
+    assert f"(pid {first.proc.pid})" in second.stderr, second.stderr
+    assert "Traceback" not in second.stderr
+
+
+@pytest.mark.parametrize("link", ["file", "directory"])
+def test_second_instance_through_a_symlink_is_refused(fresh_db, tmp_path, link):
+    """The lock is on the file, not on the path string (issue 19, item 5)."""
+    first = Service(fresh_db, workers=0).start()
+    try:
+        if link == "file":
+            other = tmp_path / "elsewhere" / "alias.db"
+            other.parent.mkdir()
+            other.symlink_to(fresh_db)
+        else:
+            (tmp_path / "alias-dir").symlink_to(fresh_db.parent, target_is_directory=True)
+            other = tmp_path / "alias-dir" / fresh_db.name
+        _refused(_second_serve(str(other)), first)
+        assert _health(first)[0] == 200
+    finally:
+        first.stop()
+
+
+def test_second_instance_through_a_hard_link_is_refused(fresh_db, tmp_path):
+    """Another name of the same inode (its own -wal file would corrupt the database)."""
+    first = Service(fresh_db, workers=0).start()
+    try:
+        other = tmp_path / "hard" / "same-inode.db"
+        other.parent.mkdir()
+        os.link(fresh_db, other)
+        assert os.stat(other).st_ino == os.stat(fresh_db).st_ino
+        _refused(_second_serve(str(other)), first)
+        assert _health(first)[0] == 200
+    finally:
+        first.stop()
+
+
 def test_the_lock_is_released_when_the_instance_stops(fresh_db):
     svc = Service(fresh_db, workers=0).start()
     svc.stop()

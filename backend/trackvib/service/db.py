@@ -12,7 +12,7 @@ import fcntl
 import os
 import sqlite3
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from sqlalchemy import Engine, create_engine, event, exc
@@ -201,36 +201,53 @@ class InstanceLockedError(Exception):
 
 
 def lock_database(url: str):
-    """Take the exclusive lock ``<database file>.lock`` (fcntl.flock) for this process's
-    lifetime and write our pid in it. Returns the open file (keep it open), or None for a
-    database that is not a SQLite file. Raises InstanceLockedError naming the holder."""
+    """Take an exclusive ``fcntl.flock`` on the SQLite database file itself (opened through its
+    resolved path, so the lock belongs to the file's device and inode: a symlink or a hard link
+    to it reaches the same lock) for this process's lifetime, and write our pid in
+    ``<resolved database file>.lock`` for people. Returns the open file (keep it open: closing
+    any descriptor of the database in this process would also drop SQLite's own POSIX locks),
+    or None for a database that is not a SQLite file. A missing file is created empty (an empty
+    SQLite database). Raises InstanceLockedError naming the holder. (flock and SQLite's fcntl
+    byte-range locks are independent on Linux's local file systems.)"""
     path = sqlite_path(url)
     if path is None:
         return None
-    path.parent.mkdir(parents=True, exist_ok=True)
-    lock_path = path.with_name(path.name + ".lock")
-    try:
-        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
-    except PermissionError:
-        fd = os.open(lock_path, os.O_RDONLY)  # flock needs no write access
-    f = os.fdopen(fd, "r+" if os.access(lock_path, os.W_OK) else "r")
+    real = Path(os.path.realpath(path))
+    real.parent.mkdir(parents=True, exist_ok=True)
+    f = os.fdopen(os.open(real, os.O_RDONLY | os.O_CREAT, 0o644), "rb")
     try:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
-        f.seek(0)
-        holder = f.read().strip()
+        holder = _lock_holder(os.fstat(f.fileno()), _pid_file(real))
         f.close()
-        who = f" (pid {holder})" if holder.isdigit() else ""
+        who = f" (pid {holder})" if holder else ""
+        same = f" = {real}" if real != path else ""
         raise InstanceLockedError(
-            f"another trackvib instance{who} is already serving {path} (lock file {lock_path});"
-            " stop it first, or give this one another TRACKVIB_DATABASE_URL"
+            f"another trackvib instance{who} is already serving {path}{same} (device "
+            f"{os.stat(real).st_dev}, inode {os.stat(real).st_ino}); stop it first, or give "
+            "this one another TRACKVIB_DATABASE_URL"
         ) from None
-    if f.writable():
-        f.seek(0)
-        f.truncate()
-        f.write(f"{os.getpid()}\n")
-        f.flush()
+    with suppress(OSError):  # the pid note is for people; the flock is the lock
+        _pid_file(real).write_text(f"{os.getpid()}\n")
     return f
+
+
+def _pid_file(real: Path) -> Path:
+    return real.with_name(real.name + ".lock")
+
+
+def _lock_holder(st: os.stat_result, pid_file: Path) -> int | None:
+    """The pid holding a flock on the file ``st`` (from /proc/locks, which names the file by
+    device and inode), else the pid written in ``pid_file``, else None."""
+    key = f"{os.major(st.st_dev):02x}:{os.minor(st.st_dev):02x}:{st.st_ino}"
+    with suppress(OSError):
+        for line in Path("/proc/locks").read_text().splitlines():
+            fields = line.split()
+            if len(fields) > 5 and fields[1:2] + fields[5:6] == ["FLOCK", key]:
+                return int(fields[4]) if fields[4].isdigit() else None
+    with suppress(OSError, ValueError):
+        return int(pid_file.read_text().strip())
+    return None
 
 
 def backup_database(url: str, target: Path) -> int:
