@@ -427,6 +427,48 @@ def test_deleted_database_file_is_noticed_and_nothing_goes_to_the_phantom(tmp_pa
         svc.stop()
 
 
+@pytest.fixture
+def read_only_dir(tmp_path) -> Path:
+    """A directory bind-mounted read-only over itself (EROFS for every write); needs root."""
+    if not IS_ROOT:
+        pytest.skip("a read-only bind mount needs root (CI runs as root)")
+    d = tmp_path / "ro"
+    d.mkdir()
+    yield d
+    if subprocess.run(["umount", str(d)], check=False).returncode != 0:
+        subprocess.run(["umount", "-l", str(d)], check=False)
+
+
+@pytest.mark.slow  # a CLI subprocess
+@pytest.mark.parametrize("database", ["existing", "missing"])
+def test_serve_on_a_read_only_file_system_says_so_and_exits_2(read_only_dir, database):
+    """Issue 19, item 12: no raw EROFS traceback; a one-line reason naming the path."""
+    db = read_only_dir / "trackvib.db"
+    if database == "existing":
+        upgrade(f"sqlite:///{db}")
+    for opts in ("bind", "remount,ro,bind"):
+        subprocess.run(["mount", "-o", opts, str(read_only_dir), str(read_only_dir)], check=True)
+    with pytest.raises(OSError):
+        (read_only_dir / "probe").write_text("x")  # the mount is read-only, even for root
+    r = subprocess.run(
+        [sys.executable, "-m", "trackvib.service", "serve", "--port", str(free_port())],
+        cwd=REPO,
+        env=_env(db, TRACKVIB_WORKERS="0"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert str(read_only_dir) in lines[0] and "read-only" in lines[0], lines[0]
+    assert "TRACKVIB_DATABASE_URL" in lines[0]  # what to do about it
+    assert sorted(p.name for p in read_only_dir.iterdir()) == (
+        ["trackvib.db"] if database == "existing" else []
+    )
+
+
 def _docker_healthcheck(svc: Service) -> int:
     """Exit code of the Dockerfile's HEALTHCHECK command, pointed at ``svc``'s port."""
     text = (REPO / "Dockerfile").read_text().split("HEALTHCHECK", 1)[1]

@@ -113,7 +113,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
     import uvicorn
 
-    from trackvib.service.db import InstanceLockedError, lock_database
+    from trackvib.service.db import InstanceLockedError, lock_database, unwritable_reason
     from trackvib.service.main import AUTH_OFF_WARNING, create_app
 
     settings = _settings(args)
@@ -124,11 +124,22 @@ def cmd_serve(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_REFUSED
+    reason = unwritable_reason(settings.database_url)
     try:  # one instance per database file, held until this process exits
-        lock = lock_database(settings.database_url)
+        lock = None if reason else lock_database(settings.database_url)
     except InstanceLockedError as err:
         print(f"trackvib serve: {err}", file=sys.stderr)
         return 1
+    except OSError as err:
+        reason = f"cannot open the database: {err}"
+    if reason:
+        print(
+            f"trackvib serve: {reason}. The database file and its directory must be writable "
+            "(SQLite writes its -wal and -shm files beside it): make them writable (e.g. mount "
+            "the volume read-write) or set TRACKVIB_DATABASE_URL to a writable place",
+            file=sys.stderr,
+        )
+        return EXIT_REFUSED
     args._instance_lock = lock  # keep the lock file open
     if not settings.auth:
         print(f"WARNING: {AUTH_OFF_WARNING}", file=sys.stderr, flush=True)

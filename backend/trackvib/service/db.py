@@ -8,9 +8,11 @@ is writable and its file system has room. A failed check raises
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import os
 import sqlite3
+import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager, suppress
 from pathlib import Path
@@ -198,6 +200,31 @@ def session_scope(factory: sessionmaker[Session]) -> Iterator[Session]:
 
 class InstanceLockedError(Exception):
     """Another process holds the database's lock file."""
+
+
+def unwritable_reason(url: str) -> str | None:
+    """Why the SQLite database of ``url`` cannot be written (its directory, where SQLite also
+    writes the -wal / -shm files, or the file itself), as one line naming the path; None when
+    it can (or for another database). Tries a real write: a read-only mount refuses even root."""
+    path = sqlite_path(url)
+    if path is None:
+        return None
+    real = Path(os.path.realpath(path))
+    try:
+        real.parent.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=real.parent, prefix=".trackvib-write-probe-")
+        os.close(fd)
+        os.unlink(probe)
+        if real.exists() and not os.access(real, os.W_OK):
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(real))
+    except OSError as err:
+        where = err.filename if isinstance(err.filename, str) else str(real.parent)
+        if err.errno in (errno.EROFS, errno.EACCES, errno.EPERM) and where.startswith(
+            str(real.parent) + os.sep + ".trackvib-write-probe-"
+        ):
+            where = str(real.parent)  # the probe's name says nothing to the reader
+        return f"cannot write {where}: {(err.strerror or str(err)).lower()}"
+    return None
 
 
 def lock_database(url: str):
