@@ -9,7 +9,6 @@ from fastapi.responses import StreamingResponse
 
 from trackvib.service import arrays, audit, checks, crud, schemas
 from trackvib.service.api.deps import (
-    AS_ENGINEER,
     AS_VIEWER,
     MAX_INT,
     AdminDep,
@@ -94,7 +93,7 @@ def _result(session, job_id: int) -> ResultRow:
     status_code=202,
     response_model=JobDetail,
     responses=ERRORS,
-    summary="Submit a simulation job",
+    summary="Submit a simulation job (audited)",
 )
 def create_job(
     body: JobCreate,
@@ -134,6 +133,14 @@ def create_job(
         label=body.label,
         max_attempts=settings.max_attempts,
         submitted_by=submitter,
+    )
+    audit.record(
+        session,
+        principal.name,
+        "job.create",
+        "job",
+        job.id,
+        after={"label": job.label, "limit_set": limit_set.name, "submitted_by": submitter},
     )
     out = job_out(job, JobDetail)
     session.commit()
@@ -186,17 +193,21 @@ def get_job(job_id: JobId, session: SessionDep) -> JobDetail:
     "/{job_id}/cancel",
     response_model=JobOut,
     responses=ERRORS,
-    summary="Cancel a queued or running job",
-    dependencies=AS_ENGINEER,
+    summary="Cancel a queued or running job (audited)",
 )
-def cancel_job(job_id: JobId, session: SessionDep, queue: QueueDep) -> JobOut:
+def cancel_job(
+    job_id: JobId, session: SessionDep, queue: QueueDep, principal: EngineerDep
+) -> JobOut:
     job = _job(session, job_id)
+    before = {"status": job.status}
     try:
         lifecycle.cancel(job)
     except lifecycle.TransitionError:
         raise error(
             409, f"job {job_id} is already {job.status}", ["path", "job_id"], "job_finished"
         ) from None
+    after = {"status": job.status, "cancel_requested": bool(job.cancel_requested)}
+    audit.record(session, principal.name, "job.cancel", "job", job.id, before=before, after=after)
     session.commit()
     queue.notify_cancel(job_id)
     return job_out(job)

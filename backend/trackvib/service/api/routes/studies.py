@@ -10,7 +10,6 @@ from sqlalchemy import func, select
 
 from trackvib.service import audit
 from trackvib.service.api.deps import (
-    AS_ENGINEER,
     AS_VIEWER,
     MAX_INT,
     AdminDep,
@@ -198,10 +197,11 @@ def study_envelope(study_id: StudyId, session: SessionDep, quantity: QuantityNam
     "/{study_id}/cancel",
     response_model=StudyOut,
     responses=ERRORS,
-    summary="Cancel a study: its queued windows at once, its running ones within seconds",
-    dependencies=AS_ENGINEER,
+    summary="Cancel a study: its queued windows at once, its running ones within seconds (audited)",
 )
-def cancel_study(study_id: StudyId, session: SessionDep, queue: QueueDep) -> dict:
+def cancel_study(
+    study_id: StudyId, session: SessionDep, queue: QueueDep, principal: EngineerDep
+) -> dict:
     study = _study(session, study_id)
     if study.status in FINAL:
         raise error(
@@ -216,7 +216,17 @@ def cancel_study(study_id: StudyId, session: SessionDep, queue: QueueDep) -> dic
             lifecycle.cancel(job)
             notify.append(job.id)
     session.flush()
+    before_status = study.status
     settle.settle(session, study_id)
+    audit.record(
+        session,
+        principal.name,
+        "study.cancel",
+        "study",
+        study_id,
+        before={"status": before_status},
+        after={"status": session.get(StudyRow, study_id).status, "cancelled_jobs": notify},
+    )
     session.commit()
     for job_id in notify:
         queue.notify_cancel(job_id)
