@@ -261,4 +261,5 @@ def test_cancel_and_delete_a_study(line_study):
     assert c.get(f"/studies/{sid}").status_code == 404
     assert all(c.get(f"/jobs/{j}").status_code == 404 for j in job_ids)
     events = c.get("/audit", params={"target_type": "study", "target_id": str(sid)}).json()
-    assert {e["action"] for e in events["items"]} == {"study.create", "study.delete"}
+    actions = {e["action"] for e in events["items"]}
+    assert actions == {"study.create", "study.cancel", "study.delete"}
