@@ -1,5 +1,6 @@
-"""The audit trail: one ``audit_events`` row per change a person made (limit sets, alerts, job
-deletions and rechecks, users, tokens). ``record`` adds the row to the caller's session, so it
+"""The audit trail: one ``audit_events`` row per change a person made (limit sets, alerts, jobs
+and studies submitted, cancelled, deleted, rechecks, lines, recordings, forecasts, users,
+tokens). ``record`` adds the row to the caller's session, so it
 is committed (or rolled back) together with the change itself."""
 
 from __future__ import annotations
