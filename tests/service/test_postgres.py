@@ -1,6 +1,6 @@
 """The service on PostgreSQL (a real server, tests/infra.py), in-process: claims skip rows
 another worker has locked, the heartbeat upsert and /health work, and the SQLite-only parts
-(instance lock file, file checks, backup) stand aside cleanly."""
+(file lock, file checks, backup) stand aside cleanly; one embedded `serve` per database."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from sqlalchemy import text
 from auth_helpers import bearer, make_token
 from trackvib.service import crud, heartbeats, limit_defaults
 from trackvib.service.db import (
+    InstanceLockedError,
     backup_database,
     lock_database,
     make_engine,
@@ -99,6 +100,23 @@ def test_health_and_a_job_on_postgresql_and_no_sqlite_only_parts(pg_url, tmp_pat
         assert r.status_code == 202, r.text
         assert c.get("/health").json()["queue_depth"] == 1
         assert c.get("/jobs", params={"label": "pg"}).json()["total"] == 1
-    assert lock_database(pg_url) is None  # the lock file is per SQLite file
+    assert lock_database(pg_url, queue="celery") is None  # several API servers are sound
     with pytest.raises(ValueError, match="pg_dump"):
         backup_database(pg_url, tmp_path / "b.db")
+
+
+def test_one_embedded_serve_per_postgresql_database(pg_url, postgres_server):
+    """Issue 19, item 5: the lock is in the database itself (an advisory lock), so a second
+    `serve` with the embedded queue (its own worker pool) is refused, whatever URL it used."""
+    import os
+
+    first = lock_database(pg_url)
+    try:
+        with pytest.raises(InstanceLockedError, match=f"trackvib serve pid {os.getpid()}"):
+            lock_database(pg_url)
+        assert lock_database(pg_url, queue="celery") is None  # API servers only: allowed
+        other = postgres_server.create_database("svc-other")
+        lock_database(other).release()  # another database is free
+    finally:
+        first.release()
+    lock_database(pg_url).release()  # free again once the first one let go

@@ -126,7 +126,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         return EXIT_REFUSED
     reason = unwritable_reason(settings.database_url)
     try:  # one instance per database file, held until this process exits
-        lock = None if reason else lock_database(settings.database_url)
+        lock = None if reason else lock_database(settings.database_url, settings.queue)
     except InstanceLockedError as err:
         print(f"trackvib serve: {err}", file=sys.stderr)
         return 1

@@ -227,8 +227,60 @@ def unwritable_reason(url: str) -> str | None:
     return None
 
 
-def lock_database(url: str):
-    """Take an exclusive ``fcntl.flock`` on the SQLite database file itself (opened through its
+# the key of the one-`serve` advisory lock on PostgreSQL: any fixed number (assumed), here the
+# bytes of "trkv"; advisory locks are per database, so other databases on the server are free
+PG_INSTANCE_LOCK_KEY = 0x74726B76
+
+
+class PostgresInstanceLock:
+    """A session-level ``pg_try_advisory_lock`` held on its own connection (autocommit, so it
+    is never idle in a transaction) until ``release`` or the process exits."""
+
+    def __init__(self, url: str) -> None:
+        from sqlalchemy import text
+        from sqlalchemy.pool import NullPool
+
+        self.engine = create_engine(
+            url,
+            poolclass=NullPool,
+            connect_args={"application_name": f"trackvib serve pid {os.getpid()}"},
+        )
+        self.conn = self.engine.connect().execution_options(isolation_level="AUTOCOMMIT")
+        key = {"k": PG_INSTANCE_LOCK_KEY}
+        if not self.conn.execute(text("SELECT pg_try_advisory_lock(:k)"), key).scalar():
+            holder = self.conn.execute(
+                text(
+                    "SELECT a.application_name, host(a.client_addr) FROM pg_locks l "
+                    "JOIN pg_stat_activity a ON a.pid = l.pid WHERE l.locktype = 'advisory' "
+                    "AND l.granted AND l.database = (SELECT oid FROM pg_database WHERE "
+                    "datname = current_database()) AND l.classid = 0 AND l.objid = :k"
+                ),
+                key,
+            ).first()
+            self.release()
+            who = ""
+            if holder is not None:
+                who = f" ({holder[0] or 'unnamed'}{f' at {holder[1]}' if holder[1] else ''})"
+            raise InstanceLockedError(
+                f"another trackvib instance{who} is already serving the PostgreSQL database "
+                f"{make_url(url).render_as_string()} with the embedded queue (advisory lock "
+                f"{PG_INSTANCE_LOCK_KEY}); stop it first, or use TRACKVIB_QUEUE=celery to run "
+                "several API servers on one database"
+            )
+
+    def release(self) -> None:
+        self.conn.close()  # the session ends: PostgreSQL drops its advisory locks
+        self.engine.dispose()
+
+
+def lock_database(url: str, queue: str = "embedded"):
+    """One ``serve`` per database. PostgreSQL: with the embedded queue (each `serve` runs its
+    own worker pool, so two would run twice TRACKVIB_WORKERS) an advisory lock in the database
+    itself (a :class:`PostgresInstanceLock`); with ``queue="celery"`` None, as several API
+    servers on one database are sound (they run no job; the workers claim under row locks).
+    SQLite: see below.
+
+    SQLite: take an exclusive ``fcntl.flock`` on the SQLite database file itself (opened through its
     resolved path, so the lock belongs to the file's device and inode: a symlink or a hard link
     to it reaches the same lock) for this process's lifetime, and write our pid in
     ``<resolved database file>.lock`` for people. Returns the open file (keep it open: closing
@@ -238,6 +290,8 @@ def lock_database(url: str):
     byte-range locks are independent on Linux's local file systems.)"""
     path = sqlite_path(url)
     if path is None:
+        if make_url(url).get_backend_name() == "postgresql" and queue == "embedded":
+            return PostgresInstanceLock(url)
         return None
     real = Path(os.path.realpath(path))
     real.parent.mkdir(parents=True, exist_ok=True)
