@@ -107,6 +107,66 @@ def test_second_instance_refuses_and_leaves_the_first_ones_job_alone(fresh_db, t
         first.stop()
 
 
+def _second_serve(database: str) -> subprocess.CompletedProcess:
+    """`serve` on ``database`` (a path string, as the user gave it), no workers; it must exit
+    by itself (a second instance that starts serving is killed and fails the test)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "trackvib.service", "serve", "--port", str(free_port())],
+        cwd=REPO,
+        env=_env(Path(database), TRACKVIB_WORKERS="0"),  # the path is not resolved
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        out, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, 9)
+        out, err = proc.communicate()
+        raise AssertionError(f"a second serve on {database} kept running: {out}{err}") from None
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+
+
+def _refused(second: subprocess.CompletedProcess, first: Service) -> None:
+    assert second.returncode == 1, second.stdout + second.stderr
+    assert "another trackvib instance" in second.stderr, second.stderr
+    assert f"(pid {first.proc.pid})" in second.stderr, second.stderr
+    assert "Traceback" not in second.stderr
+
+
+@pytest.mark.parametrize("link", ["file", "directory"])
+def test_second_instance_through_a_symlink_is_refused(fresh_db, tmp_path, link):
+    """The lock is on the file, not on the path string (issue 19, item 5)."""
+    first = Service(fresh_db, workers=0).start()
+    try:
+        if link == "file":
+            other = tmp_path / "elsewhere" / "alias.db"
+            other.parent.mkdir()
+            other.symlink_to(fresh_db)
+        else:
+            (tmp_path / "alias-dir").symlink_to(fresh_db.parent, target_is_directory=True)
+            other = tmp_path / "alias-dir" / fresh_db.name
+        _refused(_second_serve(str(other)), first)
+        assert _health(first)[0] == 200
+    finally:
+        first.stop()
+
+
+def test_second_instance_through_a_hard_link_is_refused(fresh_db, tmp_path):
+    """Another name of the same inode (its own -wal file would corrupt the database)."""
+    first = Service(fresh_db, workers=0).start()
+    try:
+        other = tmp_path / "hard" / "same-inode.db"
+        other.parent.mkdir()
+        os.link(fresh_db, other)
+        assert os.stat(other).st_ino == os.stat(fresh_db).st_ino
+        _refused(_second_serve(str(other)), first)
+        assert _health(first)[0] == 200
+    finally:
+        first.stop()
+
+
 def test_the_lock_is_released_when_the_instance_stops(fresh_db):
     svc = Service(fresh_db, workers=0).start()
     svc.stop()
@@ -365,6 +425,48 @@ def test_deleted_database_file_is_noticed_and_nothing_goes_to_the_phantom(tmp_pa
         assert not db.exists()  # and no new empty database in its place
     finally:
         svc.stop()
+
+
+@pytest.fixture
+def read_only_dir(tmp_path) -> Path:
+    """A directory bind-mounted read-only over itself (EROFS for every write); needs root."""
+    if not IS_ROOT:
+        pytest.skip("a read-only bind mount needs root (CI runs as root)")
+    d = tmp_path / "ro"
+    d.mkdir()
+    yield d
+    if subprocess.run(["umount", str(d)], check=False).returncode != 0:
+        subprocess.run(["umount", "-l", str(d)], check=False)
+
+
+@pytest.mark.slow  # a CLI subprocess
+@pytest.mark.parametrize("database", ["existing", "missing"])
+def test_serve_on_a_read_only_file_system_says_so_and_exits_2(read_only_dir, database):
+    """Issue 19, item 12: no raw EROFS traceback; a one-line reason naming the path."""
+    db = read_only_dir / "trackvib.db"
+    if database == "existing":
+        upgrade(f"sqlite:///{db}")
+    for opts in ("bind", "remount,ro,bind"):
+        subprocess.run(["mount", "-o", opts, str(read_only_dir), str(read_only_dir)], check=True)
+    with pytest.raises(OSError):
+        (read_only_dir / "probe").write_text("x")  # the mount is read-only, even for root
+    r = subprocess.run(
+        [sys.executable, "-m", "trackvib.service", "serve", "--port", str(free_port())],
+        cwd=REPO,
+        env=_env(db, TRACKVIB_WORKERS="0"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert str(read_only_dir) in lines[0] and "read-only" in lines[0], lines[0]
+    assert "TRACKVIB_DATABASE_URL" in lines[0]  # what to do about it
+    assert sorted(p.name for p in read_only_dir.iterdir()) == (
+        ["trackvib.db"] if database == "existing" else []
+    )
 
 
 def _docker_healthcheck(svc: Service) -> int:

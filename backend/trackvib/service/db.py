@@ -8,11 +8,13 @@ is writable and its file system has room. A failed check raises
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import os
 import sqlite3
+import tempfile
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from sqlalchemy import Engine, create_engine, event, exc
@@ -200,37 +202,133 @@ class InstanceLockedError(Exception):
     """Another process holds the database's lock file."""
 
 
-def lock_database(url: str):
-    """Take the exclusive lock ``<database file>.lock`` (fcntl.flock) for this process's
-    lifetime and write our pid in it. Returns the open file (keep it open), or None for a
-    database that is not a SQLite file. Raises InstanceLockedError naming the holder."""
+def unwritable_reason(url: str) -> str | None:
+    """Why the SQLite database of ``url`` cannot be written (its directory, where SQLite also
+    writes the -wal / -shm files, or the file itself), as one line naming the path; None when
+    it can (or for another database). Tries a real write: a read-only mount refuses even root."""
     path = sqlite_path(url)
     if path is None:
         return None
-    path.parent.mkdir(parents=True, exist_ok=True)
-    lock_path = path.with_name(path.name + ".lock")
+    real = Path(os.path.realpath(path))
     try:
-        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
-    except PermissionError:
-        fd = os.open(lock_path, os.O_RDONLY)  # flock needs no write access
-    f = os.fdopen(fd, "r+" if os.access(lock_path, os.W_OK) else "r")
+        real.parent.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=real.parent, prefix=".trackvib-write-probe-")
+        os.close(fd)
+        os.unlink(probe)
+        if real.exists() and not os.access(real, os.W_OK):
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(real))
+    except OSError as err:
+        where = err.filename if isinstance(err.filename, str) else str(real.parent)
+        if err.errno in (errno.EROFS, errno.EACCES, errno.EPERM) and where.startswith(
+            str(real.parent) + os.sep + ".trackvib-write-probe-"
+        ):
+            where = str(real.parent)  # the probe's name says nothing to the reader
+        return f"cannot write {where}: {(err.strerror or str(err)).lower()}"
+    return None
+
+
+# the key of the one-`serve` advisory lock on PostgreSQL: any fixed number (assumed), here the
+# bytes of "trkv"; advisory locks are per database, so other databases on the server are free
+PG_INSTANCE_LOCK_KEY = 0x74726B76
+
+
+class PostgresInstanceLock:
+    """A session-level ``pg_try_advisory_lock`` held on its own connection (autocommit, so it
+    is never idle in a transaction) until ``release`` or the process exits."""
+
+    def __init__(self, url: str) -> None:
+        from sqlalchemy import text
+        from sqlalchemy.pool import NullPool
+
+        self.engine = create_engine(
+            url,
+            poolclass=NullPool,
+            connect_args={"application_name": f"trackvib serve pid {os.getpid()}"},
+        )
+        self.conn = self.engine.connect().execution_options(isolation_level="AUTOCOMMIT")
+        key = {"k": PG_INSTANCE_LOCK_KEY}
+        if not self.conn.execute(text("SELECT pg_try_advisory_lock(:k)"), key).scalar():
+            holder = self.conn.execute(
+                text(
+                    "SELECT a.application_name, host(a.client_addr) FROM pg_locks l "
+                    "JOIN pg_stat_activity a ON a.pid = l.pid WHERE l.locktype = 'advisory' "
+                    "AND l.granted AND l.database = (SELECT oid FROM pg_database WHERE "
+                    "datname = current_database()) AND l.classid = 0 AND l.objid = :k"
+                ),
+                key,
+            ).first()
+            self.release()
+            who = ""
+            if holder is not None:
+                who = f" ({holder[0] or 'unnamed'}{f' at {holder[1]}' if holder[1] else ''})"
+            raise InstanceLockedError(
+                f"another trackvib instance{who} is already serving the PostgreSQL database "
+                f"{make_url(url).render_as_string()} with the embedded queue (advisory lock "
+                f"{PG_INSTANCE_LOCK_KEY}); stop it first, or use TRACKVIB_QUEUE=celery to run "
+                "several API servers on one database"
+            )
+
+    def release(self) -> None:
+        self.conn.close()  # the session ends: PostgreSQL drops its advisory locks
+        self.engine.dispose()
+
+
+def lock_database(url: str, queue: str = "embedded"):
+    """One ``serve`` per database. PostgreSQL: with the embedded queue (each `serve` runs its
+    own worker pool, so two would run twice TRACKVIB_WORKERS) an advisory lock in the database
+    itself (a :class:`PostgresInstanceLock`); with ``queue="celery"`` None, as several API
+    servers on one database are sound (they run no job; the workers claim under row locks).
+    SQLite: see below.
+
+    SQLite: take an exclusive ``fcntl.flock`` on the SQLite database file itself (opened through its
+    resolved path, so the lock belongs to the file's device and inode: a symlink or a hard link
+    to it reaches the same lock) for this process's lifetime, and write our pid in
+    ``<resolved database file>.lock`` for people. Returns the open file (keep it open: closing
+    any descriptor of the database in this process would also drop SQLite's own POSIX locks),
+    or None for a database that is not a SQLite file. A missing file is created empty (an empty
+    SQLite database). Raises InstanceLockedError naming the holder. (flock and SQLite's fcntl
+    byte-range locks are independent on Linux's local file systems.)"""
+    path = sqlite_path(url)
+    if path is None:
+        if make_url(url).get_backend_name() == "postgresql" and queue == "embedded":
+            return PostgresInstanceLock(url)
+        return None
+    real = Path(os.path.realpath(path))
+    real.parent.mkdir(parents=True, exist_ok=True)
+    f = os.fdopen(os.open(real, os.O_RDONLY | os.O_CREAT, 0o644), "rb")
     try:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
-        f.seek(0)
-        holder = f.read().strip()
+        holder = _lock_holder(os.fstat(f.fileno()), _pid_file(real))
         f.close()
-        who = f" (pid {holder})" if holder.isdigit() else ""
+        who = f" (pid {holder})" if holder else ""
+        same = f" = {real}" if real != path else ""
         raise InstanceLockedError(
-            f"another trackvib instance{who} is already serving {path} (lock file {lock_path});"
-            " stop it first, or give this one another TRACKVIB_DATABASE_URL"
+            f"another trackvib instance{who} is already serving {path}{same} (device "
+            f"{os.stat(real).st_dev}, inode {os.stat(real).st_ino}); stop it first, or give "
+            "this one another TRACKVIB_DATABASE_URL"
         ) from None
-    if f.writable():
-        f.seek(0)
-        f.truncate()
-        f.write(f"{os.getpid()}\n")
-        f.flush()
+    with suppress(OSError):  # the pid note is for people; the flock is the lock
+        _pid_file(real).write_text(f"{os.getpid()}\n")
     return f
+
+
+def _pid_file(real: Path) -> Path:
+    return real.with_name(real.name + ".lock")
+
+
+def _lock_holder(st: os.stat_result, pid_file: Path) -> int | None:
+    """The pid holding a flock on the file ``st`` (from /proc/locks, which names the file by
+    device and inode), else the pid written in ``pid_file``, else None."""
+    key = f"{os.major(st.st_dev):02x}:{os.minor(st.st_dev):02x}:{st.st_ino}"
+    with suppress(OSError):
+        for line in Path("/proc/locks").read_text().splitlines():
+            fields = line.split()
+            if len(fields) > 5 and fields[1:2] + fields[5:6] == ["FLOCK", key]:
+                return int(fields[4]) if fields[4].isdigit() else None
+    with suppress(OSError, ValueError):
+        return int(pid_file.read_text().strip())
+    return None
 
 
 def backup_database(url: str, target: Path) -> int:
