@@ -7,6 +7,8 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from trackvib.service.schemas import DbId, DbInt
+
 
 class TrafficIn(BaseModel):
     model_config = ConfigDict(extra="forbid")
@@ -26,13 +28,11 @@ class ForecastCreate(BaseModel):
     traffic: list[TrafficIn] | None = Field(
         None, max_length=100, description="Per run; default the study's own traffic"
     )
-    params: dict[str, float | int | str] | None = Field(
+    params: dict[str, DbInt | float | str] | None = Field(
         None, description="Model parameter overrides (see GET /forecast-models)"
     )
-    recording_id: int | None = Field(
+    recording_id: DbId | None = Field(
         None,
-        ge=1,
-        le=2**63 - 1,
         description="The recording of the study's line to start from; default the line's "
         "newest (by date, then upload), even if newer than the study's",
     )
@@ -53,7 +53,7 @@ class TrafficPreviewIn(BaseModel):
         },
     )
 
-    study_id: int = Field(ge=1, le=2**63 - 1, description="A succeeded study")
+    study_id: DbId = Field(description="A succeeded study")
     traffic: list[TrafficIn] | None = Field(
         None,
         max_length=100,

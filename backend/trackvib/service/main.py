@@ -259,6 +259,14 @@ def create_app(settings: Settings | None = None, queue: JobQueue | None = None) 
     for exc_type in (StorageUnavailableError, DatabaseError, OSError):
         app.add_exception_handler(exc_type, _storage)
 
+    @app.exception_handler(Exception)
+    async def _internal(_: Request, exc: Exception) -> JSONResponse:
+        """A bug's 500 in the error shape of every other error (JSON, never plain text); the
+        traceback goes to the log."""
+        log.error("internal error", exc_info=exc)
+        item = {"loc": [], "msg": "internal server error", "type": "internal_error"}
+        return JSONResponse(status_code=500, content={"detail": [item]})
+
     for module in (
         health,
         auth,

@@ -1,7 +1,8 @@
 """What ``/openapi.json`` says beyond FastAPI's defaults: short operationIds, and the error
 responses each operation can really give (400 for a ``Host`` not served on every operation;
 400 / 413 from the body-size middleware only on the methods it reads the body of, 422 with
-field-level reasons only where there is input)."""
+field-level reasons only where there is input); and the components of request bodies a route
+documents by hand (``model_ref``: the recording upload's JSON body)."""
 
 from __future__ import annotations
 
@@ -10,8 +11,9 @@ from typing import Any
 
 from fastapi import FastAPI
 from fastapi.routing import APIRoute
+from pydantic import BaseModel
 
-from trackvib.service.schemas import ErrorOut
+from trackvib.service.schemas import DB_INT_MAX, DB_INT_MIN, ErrorOut
 
 REF = "#/components/schemas/{model}"
 ERROR_REF = {"$ref": REF.format(model="ErrorOut")}
@@ -26,6 +28,47 @@ AUTH_ERRORS = {
     "401": "Missing, invalid, expired or revoked token, or a disabled user",
     "403": "The token's role is too low for this operation",
 }
+
+
+# models named by ``model_ref`` in a route's ``openapi_extra``: published as components
+_BODY_MODELS: dict[str, type[BaseModel]] = {}
+
+
+def model_ref(model: type[BaseModel]) -> dict[str, str]:
+    """``{"$ref": ...}`` to ``model``'s component, for a request body a route documents by hand
+    (``openapi_extra``: FastAPI does not see such a body); ``document_errors`` publishes it."""
+    _BODY_MODELS[model.__name__] = model
+    return {"$ref": REF.format(model=model.__name__)}
+
+
+def _publish(components: dict[str, Any], model: type[BaseModel], mode: str) -> None:
+    """``model``'s JSON schema and the models it uses as components (kept if already there)."""
+    own = model.model_json_schema(ref_template=REF, mode=mode)  # type: ignore[arg-type]
+    for name, sub in own.pop("$defs", {}).items():
+        components.setdefault(name, sub)
+    components.setdefault(model.__name__, own)
+
+
+_BOUNDS = ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum")
+_DB_LIMITS = {float(DB_INT_MAX): DB_INT_MAX, float(DB_INT_MIN): DB_INT_MIN}
+
+
+def exact_integer_bounds(node: Any) -> None:
+    """Serve an integer schema's bounds as integers, in place. FastAPI's OpenAPI model keeps
+    the components' bounds as floats, and the database's limit 2^63 - 1 (schemas.DB_INT_MAX)
+    as a float is 2^63: one more than the database holds. A float bound of an integer is
+    written back as that integer, the float of DB_INT_MAX / DB_INT_MIN as the limit itself."""
+    if isinstance(node, dict):
+        if node.get("type") == "integer":
+            for key in _BOUNDS:
+                value = node.get(key)
+                if isinstance(value, float) and value.is_integer():
+                    node[key] = _DB_LIMITS.get(value, int(value))
+        for value in node.values():
+            exact_integer_bounds(value)
+    elif isinstance(node, list):
+        for value in node:
+            exact_integer_bounds(value)
 
 
 def operation_id(route: APIRoute) -> str:
@@ -62,9 +105,10 @@ def document_errors(schema: dict[str, Any], bodyless_methods: Iterable[str]) -> 
                 for code, text in AUTH_ERRORS.items():
                     responses.setdefault(code, _error(text))
     components = schema.setdefault("components", {}).setdefault("schemas", {})
-    error_schema = ErrorOut.model_json_schema(ref_template=REF)
-    components.update(error_schema.pop("$defs", {}))
-    components.setdefault("ErrorOut", error_schema)
+    _publish(components, ErrorOut, "serialization")
+    for model in _BODY_MODELS.values():
+        _publish(components, model, "validation")
+    exact_integer_bounds(schema)
     text = repr(schema["paths"])
     for unused in ("HTTPValidationError", "ValidationError"):
         if REF.format(model=unused) not in text and unused in components:

@@ -32,6 +32,15 @@ from trackvib.service.jobs.lifecycle import JOB_STATUSES
 
 T = TypeVar("T")
 
+# The database's integer (SQLite INTEGER, PostgreSQL BIGINT): signed 64 bit. Every integer a
+# request carries (body field, path or query parameter) is bounded by it, so a larger one is a
+# 422 naming the field, never an overflow in the driver (issue 19 item 4).
+DB_INT_MIN = -(2**63)
+DB_INT_MAX = 2**63 - 1
+DbInt = Annotated[int, Field(ge=DB_INT_MIN, le=DB_INT_MAX)]  # any integer the database holds
+DbId = Annotated[int, Field(ge=1, le=DB_INT_MAX)]  # a row id or a version number (1, 2, ...)
+DbCount = Annotated[int, Field(ge=0, le=DB_INT_MAX)]  # a count or an offset
+
 JobStatus = Literal[JOB_STATUSES]  # type: ignore[valid-type]  # defined in jobs.lifecycle
 AlertLevel = Literal[LEVELS]  # type: ignore[valid-type]  # defined in checks
 AlertStatus = Literal[ALERT_STATUSES]  # type: ignore[valid-type]  # defined in alerts
@@ -653,7 +662,7 @@ class RecheckIn(BaseModel):
         json_schema_extra={"examples": [{"limit_set": "default", "version": 1}]},
     )
     limit_set: str = Field(..., max_length=100)
-    version: int | None = Field(None, ge=1, le=2**63 - 1, description="Default: the current")
+    version: DbId | None = Field(None, description="Default: the current")
 
 
 class RecheckedCheck(BaseModel):

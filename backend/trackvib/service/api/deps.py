@@ -16,9 +16,10 @@ from trackvib.service.auth.roles import at_least
 from trackvib.service.auth.store import Principal
 from trackvib.service.errors import detail_item
 from trackvib.service.queue import JobQueue
+from trackvib.service.schemas import DB_INT_MAX, DbCount
 from trackvib.service.settings import Settings
 
-MAX_INT = 2**63 - 1
+MAX_INT = DB_INT_MAX  # the largest id, version or offset a parameter takes
 
 
 def get_settings(request: Request) -> Settings:
@@ -51,7 +52,7 @@ class Pagination:
 
 def get_pagination(
     limit: Annotated[int, Query(ge=1, le=500, description="Page size")] = 50,
-    offset: Annotated[int, Query(ge=0, le=MAX_INT, description="Items to skip")] = 0,
+    offset: Annotated[DbCount, Query(description="Items to skip")] = 0,
 ) -> Pagination:
     return Pagination(limit=limit, offset=offset)
 

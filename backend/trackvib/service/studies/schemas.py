@@ -8,7 +8,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from trackvib.service import solver_adapter
-from trackvib.service.schemas import AlertLevel, CalibrationOut, JobStatus
+from trackvib.service.schemas import AlertLevel, CalibrationOut, DbId, JobStatus
 
 SPECTRA = solver_adapter.spectrum_names()
 RUN_IN_PROFILES, DEFAULT_RUN_IN_PROFILE = solver_adapter.run_in_profiles()
@@ -65,10 +65,10 @@ class StudyCreate(_In):
     model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [STUDY_EXAMPLE]})
 
     line_id: str = Field(min_length=1, max_length=64)
-    line_version: Annotated[int, Field(ge=1)] | None = Field(None, description="default: latest")
+    line_version: DbId | None = Field(None, description="default: latest")
     from_m: Annotated[float, Field(ge=-1e7, le=1e7, allow_inf_nan=False)]
     to_m: Annotated[float, Field(ge=-1e7, le=1e7, allow_inf_nan=False)]
-    recording_id: Annotated[int, Field(ge=1)] | None = None
+    recording_id: DbId | None = None
     run_in_profile: RunInProfile | None = Field(
         None,
         description=(

@@ -15,7 +15,8 @@ class VoidedSleeper(Strict):
     """A hanging sleeper: a gap to the ballast that closes only under load."""
 
     type: Literal["voided_sleeper"]
-    sleeper: Annotated[int, Field(ge=1)] | None = Field(
+    # le: assumed, above the sleepers of the longest track (5000 m at a spacing over 0.2 m: 25 000)
+    sleeper: Annotated[int, Field(ge=1, le=100_000)] | None = Field(
         None, title="Sleeper", description="sleeper number, 1 = first sleeper from x = 0"
     )
     position_m: NonNegative | None = Field(

@@ -25,7 +25,8 @@ class WheelFlat(Strict):
     """
 
     type: Literal["wheel_flat"]
-    wheel: Annotated[int, Field(ge=1)] = Field(
+    # le: assumed, above any vehicle's wheel count (the vehicle check names the real one)
+    wheel: Annotated[int, Field(ge=1, le=1000)] = Field(
         title="Wheel", description="wheel number, 1 = leading wheel"
     )
     length_mm: Positive = Field(title="Length", description="flat length L along the tread, mm")

@@ -7,7 +7,6 @@ from fastapi import APIRouter, Body, Path, Query
 from trackvib.service import alerts, crud
 from trackvib.service.api.deps import (
     AS_VIEWER,
-    MAX_INT,
     EngineerDep,
     PageDep,
     SessionDep,
@@ -20,13 +19,14 @@ from trackvib.service.schemas import (
     AlertLevel,
     AlertOut,
     AlertStatus,
+    DbId,
     ErrorOut,
     Page,
     ResolveIn,
 )
 
 router = APIRouter(prefix="/alerts", tags=["alerts"], dependencies=AS_VIEWER)
-AlertId = Annotated[int, Path(ge=1, le=MAX_INT)]
+AlertId = Annotated[DbId, Path()]
 ERRORS = {404: {"model": ErrorOut}, 409: {"model": ErrorOut}, 422: {"model": ErrorOut}}
 
 
@@ -37,9 +37,9 @@ def list_alerts(
     level: Annotated[AlertLevel | None, Query()] = None,
     status: Annotated[AlertStatus | None, Query()] = None,
     section: Annotated[str | None, Query(max_length=100)] = None,
-    job_id: Annotated[int | None, Query(ge=1, le=MAX_INT)] = None,
+    job_id: Annotated[DbId | None, Query()] = None,
     line_id: Annotated[str | None, Query(max_length=64)] = None,
-    study_id: Annotated[int | None, Query(ge=1, le=MAX_INT)] = None,
+    study_id: Annotated[DbId | None, Query()] = None,
 ) -> dict:
     rows, total = crud.list_alerts(
         session,

@@ -10,7 +10,6 @@ from trackvib import forecast as fc
 from trackvib.service import audit, forecasts
 from trackvib.service.api.deps import (
     AS_VIEWER,
-    MAX_INT,
     EngineerDep,
     PageDep,
     SessionDep,
@@ -30,7 +29,7 @@ from trackvib.service.forecast_schemas import (
 from trackvib.service.jobs.lifecycle import JobStatus
 from trackvib.service.line_schemas import ID_PATTERN
 from trackvib.service.models import ForecastRow, LineRow, StudyRow
-from trackvib.service.schemas import ErrorOut, Page
+from trackvib.service.schemas import DbId, ErrorOut, Page
 
 router = APIRouter(tags=["forecasts"], dependencies=AS_VIEWER)
 ERRORS: dict[int | str, dict[str, Any]] = {
@@ -38,8 +37,8 @@ ERRORS: dict[int | str, dict[str, Any]] = {
     409: {"model": ErrorOut},
     422: {"model": ErrorOut},
 }
-StudyId = Annotated[int, Path(ge=1, le=MAX_INT, description="Study id")]
-ForecastId = Annotated[int, Path(ge=1, le=MAX_INT, description="Forecast id")]
+StudyId = Annotated[DbId, Path(description="Study id")]
+ForecastId = Annotated[DbId, Path(description="Forecast id")]
 LineId = Annotated[str, Path(min_length=1, max_length=64, pattern=ID_PATTERN)]
 
 
@@ -151,7 +150,7 @@ def traffic_preview(body: TrafficPreviewIn, session: SessionDep) -> dict:
 def list_forecasts(
     session: SessionDep,
     page: PageDep,
-    study_id: Annotated[int | None, Query(ge=1, le=MAX_INT)] = None,
+    study_id: Annotated[DbId | None, Query()] = None,
     line_id: Annotated[str | None, Query(max_length=64)] = None,
 ) -> dict:
     rows, total = forecasts.list_forecasts(session, study_id, line_id, page.limit, page.offset)

@@ -27,6 +27,7 @@ from trackvib.service.models import JobRow, ResultRow
 from trackvib.service.request_checks import check_scenario, limit_set_or_422
 from trackvib.service.schemas import (
     CheckOut,
+    DbId,
     ErrorOut,
     HistoriesOut,
     JobCreate,
@@ -40,7 +41,7 @@ from trackvib.service.schemas import (
 )
 
 router = APIRouter(prefix="/jobs", tags=["jobs"], dependencies=AS_VIEWER)
-JobId = Annotated[int, Path(ge=1, le=MAX_INT, description="Job id")]
+JobId = Annotated[DbId, Path(description="Job id")]
 ERRORS: dict[int | str, dict[str, Any]] = {
     404: {"model": ErrorOut},
     429: {"model": ErrorOut, "description": "Too many queued jobs of this user"},
@@ -149,8 +150,8 @@ def list_jobs(
     section: Annotated[str | None, Query(max_length=100, description="Section id")] = None,
     label: Annotated[str | None, Query(max_length=200)] = None,
     study_id: Annotated[
-        int | None,
-        Query(ge=1, le=MAX_INT, description="A study's window jobs (default: ad-hoc jobs only)"),
+        DbId | None,
+        Query(description="A study's window jobs (default: ad-hoc jobs only)"),
     ] = None,
 ) -> dict:
     rows, total = crud.list_jobs(

@@ -7,7 +7,6 @@ from fastapi import APIRouter, Path
 from trackvib.service import audit, crud
 from trackvib.service.api.deps import (
     AS_VIEWER,
-    MAX_INT,
     AdminDep,
     PageDep,
     SessionDep,
@@ -16,6 +15,7 @@ from trackvib.service.api.deps import (
 )
 from trackvib.service.models import LimitSetRow
 from trackvib.service.schemas import (
+    DbId,
     ErrorOut,
     LimitSetIn,
     LimitSetOut,
@@ -27,7 +27,7 @@ from trackvib.service.schemas import (
 
 router = APIRouter(prefix="/limit-sets", tags=["limit sets"], dependencies=AS_VIEWER)
 Name = Annotated[str, Path(max_length=100)]
-Version = Annotated[int, Path(ge=1, le=MAX_INT)]
+Version = Annotated[DbId, Path()]
 ERRORS = {404: {"model": ErrorOut}, 409: {"model": ErrorOut}, 422: {"model": ErrorOut}}
 
 

@@ -10,7 +10,6 @@ from fastapi import APIRouter, Path, Query
 from trackvib.service import audit, lines
 from trackvib.service.api.deps import (
     AS_VIEWER,
-    MAX_INT,
     AdminDep,
     EngineerDep,
     PageDep,
@@ -20,7 +19,7 @@ from trackvib.service.api.deps import (
 )
 from trackvib.service.line_schemas import ID_PATTERN, LineIn, LineOut, LineVersionsOut
 from trackvib.service.models import LineRow
-from trackvib.service.schemas import ErrorOut, Page
+from trackvib.service.schemas import DbId, ErrorOut, Page
 
 router = APIRouter(prefix="/lines", tags=["lines"], dependencies=AS_VIEWER)
 LineId = Annotated[str, Path(min_length=1, max_length=64, pattern=ID_PATTERN)]
@@ -110,9 +109,7 @@ def create_line(body: LineIn, session: SessionDep, principal: EngineerDep) -> Li
 def get_line(
     line_id: LineId,
     session: SessionDep,
-    version: Annotated[
-        int | None, Query(ge=1, le=MAX_INT, description="A saved version (default: latest)")
-    ] = None,
+    version: Annotated[DbId | None, Query(description="A saved version (default: latest)")] = None,
 ) -> LineOut:
     return _out(session, get_line_or_404(session, line_id), version)
 

@@ -16,7 +16,6 @@ from trackvib.geometry import recording as fmt
 from trackvib.service import audit, crud, lines, recording_compare, recordings
 from trackvib.service.api.deps import (
     AS_VIEWER,
-    MAX_INT,
     EngineerDep,
     SessionDep,
     SettingsDep,
@@ -31,10 +30,11 @@ from trackvib.service.line_schemas import (
     RecordingOut,
 )
 from trackvib.service.models import RecordingProfileRow, RecordingRow
-from trackvib.service.schemas import ErrorOut
+from trackvib.service.openapi import model_ref
+from trackvib.service.schemas import DbId, ErrorOut
 
 router = APIRouter(tags=["recordings"], dependencies=AS_VIEWER)
-RecordingId = Annotated[int, Path(ge=1, le=MAX_INT)]
+RecordingId = Annotated[DbId, Path()]
 ERRORS = {404: {"model": ErrorOut}, 409: {"model": ErrorOut}, 422: {"model": ErrorOut}}
 UPLOAD_ERRORS = {**ERRORS, 413: {"model": ErrorOut}, 415: {"model": ErrorOut}}
 CSV_FORM = {
@@ -81,7 +81,7 @@ UPLOAD_BODY = {
     "requestBody": {
         "required": True,
         "content": {
-            "application/json": {"schema": {"$ref": "#/components/schemas/RecordingIn"}},
+            "application/json": {"schema": model_ref(RecordingIn)},
             "multipart/form-data": {"schema": CSV_FORM},
         },
     }
@@ -383,8 +383,8 @@ def _summary(row: RecordingRow) -> dict[str, Any]:
 def compare_recordings(
     line_id: LineId,
     session: SessionDep,
-    a: Annotated[int, Query(ge=1, le=MAX_INT, description="the first (older) recording")],
-    b: Annotated[int, Query(ge=1, le=MAX_INT, description="the second recording")],
+    a: Annotated[DbId, Query(description="the first (older) recording")],
+    b: Annotated[DbId, Query(description="the second recording")],
     max_points: Annotated[
         int, Query(ge=100, le=200_000, description="points per trace at most, for display")
     ] = recording_compare.MAX_POINTS,

@@ -5,8 +5,8 @@ from typing import Annotated
 from fastapi import APIRouter, Path, Query
 
 from trackvib.service import crud
-from trackvib.service.api.deps import AS_VIEWER, MAX_INT, PageDep, SessionDep, not_found
-from trackvib.service.schemas import CheckOut, ErrorOut, Page, SectionDetail, SectionOut
+from trackvib.service.api.deps import AS_VIEWER, PageDep, SessionDep, not_found
+from trackvib.service.schemas import CheckOut, DbId, ErrorOut, Page, SectionDetail, SectionOut
 
 router = APIRouter(prefix="/sections", tags=["sections"], dependencies=AS_VIEWER)
 
@@ -46,7 +46,7 @@ def get_section(
     session: SessionDep,
     page: PageDep,
     line_id: Annotated[str | None, Query(max_length=64)] = None,
-    job_id: Annotated[int | None, Query(ge=1, le=MAX_INT)] = None,
+    job_id: Annotated[DbId | None, Query()] = None,
 ) -> dict:
     scope = crud.find_section_scope(session, section_id, line_id, job_id)
     if scope is None:

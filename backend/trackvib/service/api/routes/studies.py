@@ -12,7 +12,6 @@ from trackvib.service import audit
 from trackvib.service.api.deps import (
     AS_ENGINEER,
     AS_VIEWER,
-    MAX_INT,
     AdminDep,
     EngineerDep,
     PageDep,
@@ -25,7 +24,7 @@ from trackvib.service.api.deps import (
 from trackvib.service.jobs import lifecycle
 from trackvib.service.jobs.lifecycle import FINAL, JobStatus
 from trackvib.service.models import LineRow, StudyRow
-from trackvib.service.schemas import ErrorOut, Page
+from trackvib.service.schemas import DbId, ErrorOut, Page
 from trackvib.service.studies import create, section_table, settle, views
 from trackvib.service.studies.schemas import (
     EnvelopeOut,
@@ -39,7 +38,7 @@ from trackvib.service.studies.schemas import (
 
 router = APIRouter(prefix="/studies", tags=["studies"], dependencies=AS_VIEWER)
 history_router = APIRouter(prefix="/lines", tags=["studies"], dependencies=AS_VIEWER)
-StudyId = Annotated[int, Path(ge=1, le=MAX_INT, description="Study id")]
+StudyId = Annotated[DbId, Path(description="Study id")]
 ERRORS: dict[int | str, dict[str, Any]] = {
     404: {"model": ErrorOut},
     409: {"model": ErrorOut},

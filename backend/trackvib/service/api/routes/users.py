@@ -8,7 +8,6 @@ from fastapi import APIRouter, Path
 
 from trackvib.service.api.deps import (
     AS_ADMIN,
-    MAX_INT,
     AdminDep,
     PageDep,
     SessionDep,
@@ -25,12 +24,12 @@ from trackvib.service.auth.schemas import (
     UserOut,
 )
 from trackvib.service.models import TokenRow, UserRow
-from trackvib.service.schemas import ErrorOut, Page
+from trackvib.service.schemas import DbId, ErrorOut, Page
 
 router = APIRouter(tags=["users"], dependencies=AS_ADMIN)
 ERRORS = {404: {"model": ErrorOut}, 409: {"model": ErrorOut}}
 UserName = Annotated[str, Path(max_length=100)]
-TokenId = Annotated[int, Path(ge=1, le=MAX_INT)]
+TokenId = Annotated[DbId, Path()]
 
 
 def user_out(row: UserRow) -> UserOut:
