@@ -2,10 +2,22 @@
 // threshold checks per section (the time histories come from the service's /export.csv).
 import { limitsOf, checkLevel, NOT_ASSESSED } from './checks.js';
 
-/** One CSV field: quoted when it holds a comma, quote or line break; null/undefined -> empty. */
+// OWASP "CSV Injection" (https://owasp.org/www-community/attacks/CSV_Injection): a text cell
+// starting with one of these may run as a spreadsheet formula. The same rule as the service's
+// CSVs (backend/trackvib/service/csv_cells.py); both are tested on tests/fixtures/csv-text-cells.json.
+export const FORMULA_STARTS = ['=', '+', '-', '@', '\t', '\r'];
+
+/** A text cell (id, label, level) with a leading ' when it starts as a formula would. Numbers never
+ * go through it (csvField writes a number as it is: -1.5 stays a number). */
+export function textCell(s) {
+  return FORMULA_STARTS.includes(s.charAt(0)) ? `'${s}` : s;
+}
+
+/** One CSV field: text through textCell, then quoted when it holds a comma, quote or line break;
+ * a number as it is; null/undefined -> empty. */
 export function csvField(v) {
   if (v === null || v === undefined) return '';
-  const s = typeof v === 'number' ? (Number.isFinite(v) ? String(v) : '') : String(v);
+  const s = typeof v === 'number' ? (Number.isFinite(v) ? String(v) : '') : textCell(String(v));
   return /[",\r\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s;
 }
 

@@ -10,6 +10,7 @@ import io
 from typing import Any
 
 from trackvib.service import checks
+from trackvib.service.csv_cells import text_cell
 from trackvib.service.studies.report import km
 
 CSV_HEAD = ["section_id", "label", "from", "to", "start_m", "end_m"]
@@ -55,7 +56,8 @@ def with_table_fields(items: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 def to_csv(items: list[dict[str, Any]]) -> str:
     """The table as CSV (items from ``with_table_fields``): chainage in km+m and in metres,
-    values in the quantities' units (their names carry them), blank where there is none."""
+    values in the quantities' units (their names carry them), blank where there is none; the
+    text cells (id, label, km+m, level, note) through ``csv_cells.text_cell``."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     names = [q.name for q in columns()]
@@ -63,16 +65,16 @@ def to_csv(items: list[dict[str, Any]]) -> str:
     for it in items:
         w.writerow(
             [
-                it["section_id"],
-                it["label"],
-                km(it["start_m"]),
-                km(it["end_m"]),
+                text_cell(it["section_id"]),
+                text_cell(it["label"]),
+                text_cell(km(it["start_m"])),
+                text_cell(km(it["end_m"])),
                 repr(float(it["start_m"])),
                 repr(float(it["end_m"])),
                 *("" if it["values"][n] is None else repr(float(it["values"][n])) for n in names),
-                it["worst_level"] or "",
+                text_cell(it["worst_level"] or ""),
                 "true" if it["assessed"] else "false",
-                it["coverage_note"],
+                text_cell(it["coverage_note"]),
             ]
         )
     return buf.getvalue()

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import csv
 import io
 from typing import Annotated, Any
 
@@ -21,6 +22,7 @@ from trackvib.service.api.deps import (
     error,
     not_found,
 )
+from trackvib.service.csv_cells import text_cell
 from trackvib.service.jobs import lifecycle
 from trackvib.service.jobs.lifecycle import JobStatus
 from trackvib.service.models import JobRow, ResultRow
@@ -453,21 +455,29 @@ def export_job_csv(
         if len(col) == length:
             cols.append((name, col))
 
+    def cell(v: Any) -> str:
+        """A value of a JSON column: text (a section id) through ``text_cell``, else as is."""
+        return text_cell(v) if isinstance(v, str) else str(v)
+
     def rows():
-        yield ",".join(n for n, _ in cols) + "\n"
+        buf = io.StringIO()
+        out = csv.writer(buf, lineterminator="\n")
+        out.writerow([n for n, _ in cols])
         n = length or 0
         for start in range(0, n, 2000):
-            buf = io.StringIO()
             chunk = [
                 (
                     np.char.mod("%.7g", np.asarray(c[start : start + 2000], dtype=np.float64))
                     if isinstance(c, np.ndarray)
-                    else [str(v) for v in c[start : start + 2000]]
+                    else [cell(v) for v in c[start : start + 2000]]
                 )
                 for _, c in cols
             ]
-            for vals in zip(*chunk, strict=True):
-                buf.write(",".join(vals) + "\n")
+            out.writerows(zip(*chunk, strict=True))
+            yield buf.getvalue()
+            buf.seek(0)
+            buf.truncate()
+        if buf.tell():
             yield buf.getvalue()
 
     return StreamingResponse(
