@@ -76,3 +76,18 @@ def test_the_deploy_celery_block_names_real_settings_and_commands():
         assert callable(args.func), cmd
     assert parser.parse_args(commands[1]).host == "0.0.0.0"
     assert parser.parse_args(commands[2]).concurrency == 2
+
+
+def test_the_architecture_scenario_contract_is_a_valid_scenario():
+    """docs/architecture.md's "Scenario JSON" block (comments stripped) is a scenario the solver
+    takes, with the values it shows (the comments' alternatives are not run)."""
+    from trackvib.solver import check_scenario
+
+    text = (REPO / "docs/architecture.md").read_text()
+    m = re.search(r"## Scenario JSON \(public contract\).*?```jsonc\n(.*?)^```", text, re.M | re.S)
+    assert m, "docs/architecture.md: no Scenario JSON block"
+    data = json.loads(re.sub(r"//[^\n]*", "", m.group(1)))
+    scenario = check_scenario(data)
+    assert scenario.track_length_m == data["track_length_m"] == 120.0
+    assert scenario.speed_kmh == 120.0 and scenario.duration_s == 1.6
+    assert [s.id for s in scenario.sections] == ["S1"]
