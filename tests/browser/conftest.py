@@ -15,7 +15,6 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -234,25 +233,6 @@ class ConsoleLog:
         self.errors.append(f"pageerror: {err}")
 
 
-def wait_for_function_under_csp(
-    pg, expression: str, arg: Any = None, timeout: float | None = None, polling: Any = None
-) -> Any:
-    """``page.wait_for_function`` with no eval in the page: Playwright's own builds the
-    predicate with ``new Function`` inside the page, which the dashboard's CSP (script-src
-    'self', service/security.py) refuses; ``page.evaluate`` goes through the DevTools protocol,
-    which the CSP does not govern. Polls every 50 ms until the value is truthy."""
-    from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
-
-    deadline = time.monotonic() + (timeout if timeout is not None else pg.default_timeout) / 1000
-    while True:
-        value = pg.evaluate(expression, arg)
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            raise PlaywrightTimeoutError(f"timed out waiting for function: {expression}")
-        pg.wait_for_timeout(50)
-
-
 def login(page, server: Server, role: str = "admin") -> None:
     """Log in through the dashboard's login page as the test user of `role`; the tab then holds
     the token in its sessionStorage and shows the user in the top bar."""
@@ -281,7 +261,6 @@ def _tab(browser, **context_args: Any) -> tuple[Any, Any]:
     pg.console_log = log
     pg.set_default_timeout(PAGE_DEADLINE_MS)
     pg.default_timeout = PAGE_DEADLINE_MS
-    pg.wait_for_function = lambda *a, **k: wait_for_function_under_csp(pg, *a, **k)
     return context, pg
 
 
@@ -297,17 +276,23 @@ def anon_page(browser, server) -> Iterator[Any]:
     assert not log.errors, "console errors on the dashboard:\n" + "\n".join(log.errors)
 
 
-@pytest.fixture
-def page(browser, server) -> Iterator[Any]:
-    """A dashboard tab logged in as the admin test user."""
+def logged_in_tab(browser, server: Server, role: str = "admin") -> Iterator[Any]:
+    """A dashboard tab logged in as the test user of ``role``, for a fixture to ``yield
+    from``; at its end, no console error."""
     context, pg = _tab(browser)
     try:
-        login(pg, server)
+        login(pg, server, role)
         yield pg
     finally:
         context.close()
     log = pg.console_log
     assert not log.errors, "console errors on the dashboard:\n" + "\n".join(log.errors)
+
+
+@pytest.fixture
+def page(browser, server) -> Iterator[Any]:
+    """A dashboard tab logged in as the admin test user."""
+    yield from logged_in_tab(browser, server)
 
 
 @pytest.fixture(scope="session")

@@ -152,11 +152,11 @@ def test_audit_page_lists_events_for_admins_only(page, server, artifacts):
 
     page.select_option("[data-testid=audit-action]", "limit_set.create")
     page.wait_for_function(
-        "(() => { const rs = [...document.querySelectorAll('#audit-table tbody tr')];"
-        " return rs.length > 0 && rs.every(r => r.dataset.action === 'limit_set.create'); })()"
+        "() => { const rs = [...document.querySelectorAll('#audit-table tbody tr')];"
+        " return rs.length > 0 && rs.every(r => r.dataset.action === 'limit_set.create'); }"
     )
     page.fill("[data-testid=audit-target-id]", "audit-probe")
-    page.wait_for_function("document.querySelectorAll('#audit-table tbody tr').length === 1")
+    page.wait_for_function("() => document.querySelectorAll('#audit-table tbody tr').length === 1")
     row = page.locator(f"[data-testid=audit-row-{events[0]['id']}]")
     text = row.inner_text()
     assert events[0]["user"] in text and "audit-probe" in text and "limit_set.create" in text

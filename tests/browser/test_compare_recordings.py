@@ -56,7 +56,7 @@ def test_compare_two_recordings_on_the_line_view(page, server, artifacts):
     page.select_option("[data-testid=compare-a]", str(a))
     page.select_option("[data-testid=compare-b]", str(b))
     page.wait_for_function(
-        "document.getElementById('compare-chart') && "
+        "() => document.getElementById('compare-chart') && "
         "(document.getElementById('compare-chart').data || []).length >= 5"
     )
     page.wait_for_selector("#compare-chart .plot-container")

@@ -65,8 +65,8 @@ def test_result_page_says_not_assessed_never_ok(page, server, repro_job, artifac
     assert "not assessed" in card and "OK" not in card
     # the envelope plot's section bands say "not assessed" with the stretch, in grey
     page.wait_for_function(
-        "(() => { const d = document.getElementById('envelope-plot');"
-        " return d && d.data && d.data.length > 0; })()"
+        "() => { const d = document.getElementById('envelope-plot');"
+        " return d && d.data && d.data.length > 0; }"
     )
     bands = page.evaluate(
         "document.getElementById('envelope-plot').layout.annotations.map(a => a.text)"
@@ -130,12 +130,12 @@ def test_envelope_bands_say_not_checked_and_not_assessed(page, server, repro_job
 
     page.goto(server.url + f"/#/jobs/{repro_job['id']}")
     page.wait_for_function(
-        "(() => { const d = document.getElementById('envelope-plot');"
-        " return d && d.data && d.data.length > 0; })()"
+        "() => { const d = document.getElementById('envelope-plot');"
+        " return d && d.data && d.data.length > 0; }"
     )
     page.select_option("#envelope-quantity", "pad_force_kN")
     page.wait_for_function(
-        "document.getElementById('envelope-plot').data[0].name.startsWith('Rail pad force')"
+        "() => document.getElementById('envelope-plot').data[0].name.startsWith('Rail pad force')"
     )
     labels = _band_labels(page)
     assert set(labels) == set(sections)
@@ -148,7 +148,7 @@ def test_envelope_bands_say_not_checked_and_not_assessed(page, server, repro_job
     assert sections["NA-S9"]["coverage_note"] == "not reached"
     page.select_option("#envelope-quantity", rail["envelope"])
     page.wait_for_function(
-        "document.getElementById('envelope-plot').data[0].name.startsWith('Rail deflection')"
+        "() => document.getElementById('envelope-plot').data[0].name.startsWith('Rail deflection')"
     )
     labels = _band_labels(page)
     assert labels["NA-S9"] == "not assessed (not reached)"

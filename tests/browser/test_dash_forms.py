@@ -84,7 +84,7 @@ def test_study_from_reads_km_m_and_refuses_a_decimal_km(page, server, artifacts)
     page.fill("input[data-testid=study-from]", "12+400")
     assert page.inner_text("[data-testid=study-from-km]") == "= 12+400"
     page.wait_for_function(
-        "document.querySelector('[data-testid=study-estimate]').dataset.windows !== undefined"
+        "() => document.querySelector('[data-testid=study-estimate]').dataset.windows !== undefined"
     )
     assert page.locator("[data-testid=err-from_m]").is_hidden()
     assert not page.locator("[data-testid=study-submit]").is_disabled()

@@ -149,7 +149,7 @@ def test_scenario_form_to_result(page, server, artifacts):
     # fixed: valid, with the cost estimate
     page.fill("[data-testid=in-duration]", "3.1")
     page.wait_for_function(
-        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
+        "() => document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
     )
     assert page.locator("[data-testid=error-duration_s]").count() == 0
     assert int(page.inner_text("[data-testid=cost-steps]")) == 31000
@@ -192,7 +192,7 @@ def test_scenario_form_to_result(page, server, artifacts):
     # result: summary cards, plots with data, the weak section flagged
     page.wait_for_selector("[data-testid=summary-cards]")
     page.wait_for_function(
-        "['force-plot', 'envelope-plot', 'channel-plot'].every(id => {"
+        "() => ['force-plot', 'envelope-plot', 'channel-plot'].every(id => {"
         " const d = document.getElementById(id); return d && d.data && d.data.length > 0; })"
     )
     force = plot_traces(page, "force-plot")
@@ -215,8 +215,8 @@ def test_scenario_form_to_result(page, server, artifacts):
 
     # the dip is drawn on the track axis
     page.wait_for_function(
-        "(() => { const d = document.getElementById('track-plot');"
-        " return d && d.data && d.data.length > 0; })()"
+        "() => { const d = document.getElementById('track-plot');"
+        " return d && d.data && d.data.length > 0; }"
     )
     track = plot_traces(page, "track-plot")
     assert any("rail dip" in t["name"] for t in track)
@@ -240,7 +240,7 @@ def test_scenario_form_to_result(page, server, artifacts):
     # channel picker: add a channel, the plot gains a trace
     before = len(plot_traces(page, "channel-plot"))
     page.check("[data-testid='ch-wheel_displacement_mm.wheel_1']")
-    page.wait_for_function(f"document.getElementById('channel-plot').data.length > {before}")
+    page.wait_for_function(f"() => document.getElementById('channel-plot').data.length > {before}")
     page.wait_for_timeout(300)
     shot(page, artifacts / "result.png", full_page=True)
     shot(page, artifacts / "result-top.png")
@@ -275,7 +275,9 @@ def test_alerts_acknowledge_and_section_history(page, server, artifacts):
     # user, from the token: no name field), Enter submits
     page.focus(f"[data-testid=alert-ack-{alert_id}]")
     page.keyboard.press("Enter")
-    page.wait_for_function(f"document.activeElement.dataset.testid === 'ack-comment-{alert_id}'")
+    page.wait_for_function(
+        "(id) => document.activeElement.dataset.testid === `ack-comment-${id}`", arg=alert_id
+    )
     assert page.locator(f"[data-testid=ack-by-{alert_id}]").count() == 0
     page.keyboard.type("tamping booked for next week")
     assert (
@@ -297,7 +299,7 @@ def test_alerts_acknowledge_and_section_history(page, server, artifacts):
     # filters: acknowledged only
     page.select_option("[data-testid=filter-alert-status]", "acknowledged")
     page.wait_for_function(
-        "[...document.querySelectorAll('#alerts-table tbody tr[data-status]')]"
+        "() => [...document.querySelectorAll('#alerts-table tbody tr[data-status]')]"
         ".every(r => r.dataset.status === 'acknowledged')"
     )
 
@@ -305,9 +307,9 @@ def test_alerts_acknowledge_and_section_history(page, server, artifacts):
     page.goto(server.url + "/#/sections/S2")
     page.wait_for_selector("[data-testid=section-title]")
     page.wait_for_function(
-        "(() => { const d = document.querySelector("
+        "() => { const d = document.querySelector("
         "'[data-testid=section-plot-rail_deflection_mm]');"
-        " return d && d.data && d.data.length >= 2; })()"
+        " return d && d.data && d.data.length >= 2; }"
     )
     traces = page.evaluate(
         "document.querySelector('[data-testid=section-plot-rail_deflection_mm]').data"
@@ -347,7 +349,7 @@ def test_jobs_list_rerun_and_json(page, server, artifacts, tmp_path):
     assert page.input_value("[data-testid=section-1-id]") == "S2"
     assert float(page.input_value("[data-testid=section-1-override-0-value]")) == 1.5e6
     page.wait_for_function(
-        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
+        "() => document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
     )
 
     # save the scenario as JSON, change it, load the file back
@@ -363,7 +365,9 @@ def test_jobs_list_rerun_and_json(page, server, artifacts, tmp_path):
     ]
     saved.write_text(json.dumps(data))
     page.set_input_files("[data-testid=load-json]", str(saved))
-    page.wait_for_function("document.querySelector('[data-testid=in-track-length]').value === '45'")
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=in-track-length]').value === '45'"
+    )
     assert page.input_value("[data-testid=defect-0-position_m]") == "20"
     assert page.input_value("[data-testid=defect-0-type]") == "rail_dip"
 

@@ -27,7 +27,7 @@ def drawn(page, div_id: str) -> int:
 
 
 def wait_drawn(page, div_id: str, at_least: int = 1) -> int:
-    page.wait_for_function(f"({DRAWN_PATHS_JS})('{div_id}') >= {at_least}")
+    page.wait_for_function(f"() => ({DRAWN_PATHS_JS})('{div_id}') >= {at_least}")
     page.wait_for_timeout(200)  # let a pending redraw land, then read what is on screen
     n = drawn(page, div_id)
     assert n >= at_least, f"{div_id}: {n} drawn traces"
@@ -233,7 +233,7 @@ def wait_valid(page) -> None:
     """The form validates 350 ms after the last change: wait for that answer, not an older one."""
     page.wait_for_timeout(500)
     page.wait_for_function(
-        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
+        "() => document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
     )
 
 
@@ -456,8 +456,8 @@ def test_health_bar_follows_a_running_job(page, server, artifacts):
     }
     job = server.api.post("/jobs", json={"scenario": long_job, "label": "health"}).json()
     page.goto(f"{server.url}/#/jobs/{job['id']}")
-    page.wait_for_function(f"/[1-9] (running|queued)/.test({HEALTH_TEXT})", timeout=5_000)
-    page.wait_for_function(f"/[1-9] running/.test({HEALTH_TEXT})", timeout=60_000)
+    page.wait_for_function(f"() => /[1-9] (running|queued)/.test({HEALTH_TEXT})", timeout=5_000)
+    page.wait_for_function(f"() => /[1-9] running/.test({HEALTH_TEXT})", timeout=60_000)
     # count the bar's updates over 3 s of the run (each answer rewrites its text)
     page.evaluate("""() => { window.__healthUpdates = 0;
         new MutationObserver(() => { window.__healthUpdates += 1; })
@@ -478,7 +478,7 @@ def test_health_bar_follows_a_running_job(page, server, artifacts):
         ),
         timeout=60,
     )
-    page.wait_for_function(f"{HEALTH_TEXT}.includes('0 running, 0 queued')", timeout=5_000)
+    page.wait_for_function(f"() => {HEALTH_TEXT}.includes('0 running, 0 queued')", timeout=5_000)
 
 
 # ---------------------------------------------------------------- 9. exports

@@ -10,13 +10,10 @@ from __future__ import annotations
 import math
 import re
 import time
-from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
 import pytest
 
-from .loaded_tab import loaded_tab
 from .test_dashboard import shot
 
 pytestmark = pytest.mark.browser
@@ -34,12 +31,6 @@ RUNS = [
     {"vehicle": "cc2600", "speed_kmh": 80},
 ]
 SHOTS = Path("/tmp/shots")
-
-
-@pytest.fixture
-def admin_tab(browser, server) -> Iterator[Any]:
-    """A tab logged in as the admin test user, with load-tolerant deadlines."""
-    yield from loaded_tab(browser, server, "admin")
 
 
 KM_M = re.compile(r"^-?\d+\+\d{3}$")
@@ -88,8 +79,7 @@ def _nice_ticks(lo: float, hi: float, target: int = 8) -> list[str]:
     return out
 
 
-def test_form_numbers_runs_from_1_and_asks_the_traffic_once_per_vehicle(admin_tab, server, study):
-    page = admin_tab
+def test_form_numbers_runs_from_1_and_asks_the_traffic_once_per_vehicle(page, server, study):
     SHOTS.mkdir(parents=True, exist_ok=True)
     _open_form(page, server, study)
     labels = [page.inner_text(f"[data-testid=traffic-run-{r}]") for r in range(3)]
@@ -168,9 +158,8 @@ def test_form_numbers_runs_from_1_and_asks_the_traffic_once_per_vehicle(admin_ta
     shot(page, SHOTS / "plan-order-words.png", full_page=True)
 
 
-def test_form_remembers_the_line_traffic(admin_tab, server, study):
+def test_form_remembers_the_line_traffic(page, server, study):
     """The newest forecast of the line fills the form (read through GET /forecasts)."""
-    page = admin_tab
     traffic = [
         {"run": 1, "trains_per_day": 17, "axles_per_train": 30},
         {"run": 2, "trains_per_day": 9, "axles_per_train": 22},

@@ -30,7 +30,7 @@ def test_health_bar_shows_celery_broker_and_workers(
         health = srv.api.get("/health").json()
         assert health["queue_backend"] == "celery" and health["broker"] == "ok", health
         page.goto(srv.url + "/")
-        page.wait_for_function(f"{HEALTH_TEXT}.includes('celery, broker ok')")
+        page.wait_for_function(f"() => {HEALTH_TEXT}.includes('celery, broker ok')")
         bar = page.evaluate(HEALTH_TEXT)
         assert bar.startswith("service online · celery, broker ok · 2/2 workers"), bar
         assert not page.console_log.errors, page.console_log.errors

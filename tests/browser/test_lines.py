@@ -226,7 +226,7 @@ def test_line_view_strip_chart_linked_zoom(page, server, artifacts):
     page.goto(server.url + f"/#/lines/BL3?recording={rid}")
     page.wait_for_selector("#strip-chart .plot-container")
     page.wait_for_function(
-        "document.querySelectorAll('#strip-chart .xaxislayer-above text').length > 2"
+        "() => document.querySelectorAll('#strip-chart .xaxislayer-above text').length > 2"
     )
 
     # the D1 trace is drawn: an SVG path with many points; one bar per section band
@@ -257,14 +257,15 @@ def test_line_view_strip_chart_linked_zoom(page, server, artifacts):
 
     # zoom the D1 strip (xaxis2) through Plotly: every strip's x range follows
     page.evaluate("() => Plotly.relayout('strip-chart', {'xaxis2.range': [700, 900]})")
-    page.wait_for_function("""Math.abs(
+    page.wait_for_function("""() => Math.abs(
         document.getElementById('strip-chart')._fullLayout.xaxis5.range[0] - 700) < 1e-6""")
     ranges = _axis_ranges(page)
     assert len(ranges) == 5
     for k, (lo, hi) in ranges.items():
         assert abs(lo - 700) < 1e-6 and abs(hi - 900) < 1e-6, (k, lo, hi)
-    page.wait_for_function("""[...document.querySelectorAll('#strip-chart .xaxislayer-above text')]
-        .some(t => t.textContent === '0+800')""")
+    page.wait_for_function("""() => [
+        ...document.querySelectorAll('#strip-chart .xaxislayer-above text')
+    ].some(t => t.textContent === '0+800')""")
     zoomed = tick_texts(page)
     assert all(KM_M.match(t) for t in zoomed)
     assert all(700 <= int(t.split("+")[0]) * 1000 + float(t.split("+")[1]) <= 900 for t in zoomed)

@@ -30,7 +30,8 @@ def test_login_wrong_then_right_password_token_in_session_storage_no_cookie(
     assert not page.locator("[data-testid=nav-jobs]").is_visible()  # no nav before logging in
     # the health bar needs no token
     page.wait_for_function(
-        "document.querySelector('[data-testid=health]').textContent.startsWith('service online')"
+        "() => document.querySelector('[data-testid=health]').textContent"
+        ".startsWith('service online')"
     )
     # it names the queue backend (the embedded one has no broker to report)
     bar = page.text_content("[data-testid=health]")
@@ -107,7 +108,7 @@ def test_viewer_sees_no_write_action_and_a_403_is_a_plain_message(anon_page, ser
     assert page.locator("[data-testid=save-json]").is_visible()
     # checking with the service (POST /scenarios/validate) needs the engineer role too
     page.wait_for_function(
-        "document.querySelector('[data-testid=validation-state]').textContent"
+        "() => document.querySelector('[data-testid=validation-state]').textContent"
         ".includes('needs the engineer role')"
     )
     shot(page, artifacts / "viewer-new.png")
@@ -161,7 +162,7 @@ def test_engineer_may_submit_but_not_delete(anon_page, server):
     page.wait_for_selector("[data-testid=submit-job]")
     assert page.locator("[data-testid=submit-role-note]").count() == 0
     page.wait_for_function(
-        "document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
+        "() => document.querySelector('[data-testid=validation-state]').textContent.includes('✓')"
     )
     page.goto(server.url + "/#/jobs")
     page.wait_for_selector(f"[data-testid=job-row-{job_id}]")

@@ -65,7 +65,7 @@ def test_study_form_estimate_submit_progress_and_line_view(page, server, artifac
     # fixed: the estimate is the service's own plan of this body
     page.fill("[data-testid=run-speed-0]", "100")
     page.wait_for_function(
-        "document.querySelector('[data-testid=study-estimate]').dataset.windows !== undefined"
+        "() => document.querySelector('[data-testid=study-estimate]').dataset.windows !== undefined"
         " && !document.querySelector('[data-testid=run-speed-0]').classList.contains('invalid')"
     )
     est = server.api.post(
@@ -93,7 +93,7 @@ def test_study_form_estimate_submit_progress_and_line_view(page, server, artifac
     study = server.api.get(f"/studies/{sid}").json()
     assert study["label"] == "browser study" and study["runs"][0]["speed_kmh"] == 100
     page.wait_for_function(
-        "['succeeded', 'failed', 'cancelled'].includes("
+        "() => ['succeeded', 'failed', 'cancelled'].includes("
         "document.querySelector('.study-progress [data-status]')?.dataset.status)",
         timeout=300_000,
     )
@@ -108,7 +108,7 @@ def test_study_form_estimate_submit_progress_and_line_view(page, server, artifac
     with page.context.expect_page() as new_tab:
         page.click("[data-testid=study-report]")
     report = new_tab.value
-    report.wait_for_function("document.body && document.body.innerText.includes('BLS')")
+    report.wait_for_function("() => document.body && document.body.innerText.includes('BLS')")
     report.close()
 
     # the line view with the study: bands from its sections, one envelope per run

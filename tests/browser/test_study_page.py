@@ -49,7 +49,7 @@ def test_study_header_reads_as_words_running_and_finished(page, server, artifact
         assert timing == "waiting for a worker" or timing.startswith("elapsed "), timing
         assert not NOT_WORDS.search(timing), timing
     page.wait_for_function(
-        "['succeeded', 'failed', 'cancelled'].includes("
+        "() => ['succeeded', 'failed', 'cancelled'].includes("
         "document.querySelector('.study-progress [data-status]')?.dataset.status)",
         timeout=300_000,
     )

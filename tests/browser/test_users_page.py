@@ -11,7 +11,7 @@ from typing import Any
 
 import pytest
 
-from .loaded_tab import loaded_tab
+from .conftest import logged_in_tab
 from .test_dashboard import shot
 
 pytestmark = pytest.mark.browser
@@ -19,15 +19,9 @@ SHOTS = Path("/tmp/shots")
 
 
 @pytest.fixture
-def admin_tab(browser, server) -> Iterator[Any]:
-    """A tab logged in as the admin test user, with load-tolerant deadlines."""
-    yield from loaded_tab(browser, server, "admin")
-
-
-@pytest.fixture
 def engineer_tab(browser, server) -> Iterator[Any]:
-    """A tab logged in as the engineer test user, with load-tolerant deadlines."""
-    yield from loaded_tab(browser, server, "engineer")
+    """A tab logged in as the engineer test user."""
+    yield from logged_in_tab(browser, server, "engineer")
 
 
 NAME = "ui-user-1"
@@ -37,8 +31,7 @@ def _cell(page, testid: str) -> str:
     return page.inner_text(f"[data-testid={testid}]").strip()
 
 
-def test_admin_creates_a_user_changes_its_role_disables_it_and_revokes_a_token(admin_tab, server):
-    page = admin_tab
+def test_admin_creates_a_user_changes_its_role_disables_it_and_revokes_a_token(page, server):
     SHOTS.mkdir(parents=True, exist_ok=True)
     api = server.api
     assert page.is_visible("[data-testid=nav-users]")
