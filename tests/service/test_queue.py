@@ -228,6 +228,7 @@ def test_celery_settings_for_long_cpu_jobs(settings):
     conf = celery_config(s)
     assert conf["task_acks_late"] and conf["task_reject_on_worker_lost"]
     assert conf["worker_prefetch_multiplier"] == 1
+    assert conf["worker_proc_alive_timeout"] >= 60  # the warm-up of a new pool process
     assert conf["broker_transport_options"]["visibility_timeout"] > conf["task_time_limit"]
     assert 120.0 < conf["task_soft_time_limit"] < conf["task_time_limit"]
     assert conf["worker_max_memory_per_child"] >= 1000 * 1024  # KiB, the job limit at least

@@ -31,6 +31,11 @@ HARD_LIMIT_MARGIN_S = 10.0
 # (assumed: long enough that a running job is never handed out twice by the broker).
 VISIBILITY_MARGIN_S = 600.0
 MAX_TRANSIENT_RETRIES = 8
+# How long a new pool process may take to report up before Celery kills it (Celery's default
+# is 4 s). Its start runs the solver warm-up, seen to take 19 s on a 2-core box at load 12:
+# with 4 s every replacement pool process was killed and restarted, forever, and the worker ran
+# no job again. 300 s: assumed, well above that and a cold numba compile (~10 s idle) under load.
+PROC_ALIVE_TIMEOUT_S = 300.0
 BLAS_THREAD_VARIABLES = (
     "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
     "NUMBA_NUM_THREADS",
@@ -74,6 +79,7 @@ def celery_config(settings) -> dict[str, Any]:
         "task_acks_late": True,
         "task_reject_on_worker_lost": True,
         "worker_prefetch_multiplier": 1,
+        "worker_proc_alive_timeout": PROC_ALIVE_TIMEOUT_S,
         "task_soft_time_limit": wall + SOFT_LIMIT_MARGIN_S,
         "task_time_limit": wall + HARD_LIMIT_MARGIN_S,
         # KiB of resident memory after which a pool process is replaced (after its task)
