@@ -191,6 +191,14 @@ class Service:
         if getattr(self, "_log", None):
             self._log.close()
 
+    def diagnosis(self) -> str:
+        """Whether the server still runs (else its exit code) and the tail of its log: what a
+        failed end-to-end test prints, e.g. after "Server disconnected"."""
+        code = None if self.proc is None else self.proc.poll()
+        state = "running" if self.proc is not None and code is None else f"exited ({code})"
+        log = self.log_path.read_text(errors="replace")[-4000:] if self.log_path.exists() else ""
+        return f"--- server on port {self.port}: {state}; its log:\n{log}"
+
     # ---- helpers -----------------------------------------------------------------
     def submit(self, scenario: dict, **extra: Any) -> dict:
         r = self.client.post("/jobs", json={"scenario": scenario, **extra})
@@ -227,6 +235,9 @@ def backend_service(
         svc = Service(directory / "trackvib.db", workers=workers, **env).start()
         try:
             yield svc
+        except BaseException:
+            print(svc.diagnosis())
+            raise
         finally:
             svc.stop()
         return
@@ -259,6 +270,7 @@ def backend_service(
         svc.start()
         yield svc
     except BaseException:
+        print(svc.diagnosis())
         print(group.logs()[-6000:])
         raise
     finally:
