@@ -254,13 +254,12 @@ def _tab(browser, **context_args: Any) -> tuple[Any, Any]:
     context = browser.new_context(
         **{"viewport": {"width": 1366, "height": 768}, "accept_downloads": True, **context_args}
     )
+    context.set_default_timeout(PAGE_DEADLINE_MS)  # also for the tabs a test opens from it
     pg = context.new_page()
     log = ConsoleLog()
     pg.on("console", log.on_console)
     pg.on("pageerror", log.on_pageerror)
     pg.console_log = log
-    pg.set_default_timeout(PAGE_DEADLINE_MS)
-    pg.default_timeout = PAGE_DEADLINE_MS
     return context, pg
 
 
