@@ -51,15 +51,17 @@ def test_the_wheel_force_envelope_draws_the_limits_of_its_quantities(page, serve
 
     page.goto(server.url + f"/#/jobs/{job_id}")
     page.wait_for_function(
-        "(() => { const d = document.getElementById('envelope-plot');"
-        " return d && d.data && d.data.length > 0; })()"
+        "() => { const d = document.getElementById('envelope-plot');"
+        " return d && d.data && d.data.length > 0; }"
     )
     page.select_option("#envelope-quantity", peak["envelope"])
     page.wait_for_function(
-        "document.getElementById('envelope-plot').data[0].name.startsWith('Peak wheel-rail force')"
+        "() => document.getElementById('envelope-plot').data[0].name"
+        ".startsWith('Peak wheel-rail force')"
     )
     traces = page.evaluate(
-        "document.getElementById('envelope-plot').data.map(t => ({name: t.name, x: t.x, y: t.y}))"
+        "() => document.getElementById('envelope-plot')"
+        ".data.map(t => ({name: t.name, x: t.x, y: t.y}))"
     )
     by_name = {t["name"]: t for t in traces}
     for lv, short in LIMIT_SHORT.items():
