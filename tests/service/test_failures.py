@@ -118,9 +118,18 @@ def test_wall_time_limit_fails_the_job(fresh_db):
         svc.stop()
 
 
-def test_unresponsive_worker_is_killed_on_cancel(service):
+def test_unresponsive_worker_is_killed_on_cancel(fresh_db):
     """A worker that cannot answer (SIGSTOP: as if stuck inside the solver) is killed by the
-    supervisor after the cancel grace period; the job ends cancelled and the pool recovers."""
+    supervisor after the cancel grace period (2 s here, well inside the 30 s lease, so the
+    worker still holds the job); the job ends cancelled and the pool recovers."""
+    service = Service(fresh_db, workers=2, TRACKVIB_CANCEL_GRACE_S="2").start()
+    try:
+        _kill_unresponsive_worker_on_cancel(service)
+    finally:
+        service.stop()
+
+
+def _kill_unresponsive_worker_on_cancel(service: Service) -> None:
     job = service.submit(long_scenario(3.0), label="stuck")
     running = wait_for(
         "the job to run",
@@ -146,7 +155,7 @@ def test_unresponsive_worker_is_killed_on_cancel(service):
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.kill(pid, signal.SIGCONT)
-    assert done["status"] == "cancelled", done
+    assert done["status"] == "cancelled" and f"worker process {pid} died" in done["error"], done
     wait_for(
         "the pool to be whole again",
         lambda: service.client.get("/health").json()["workers_alive"] == 2,

@@ -268,6 +268,19 @@ def test_run_job_orderly_stop_requeues_without_an_attempt(factory):
     assert (job.status, job.attempts, job.worker_id) == ("queued", 0, None)
 
 
+def test_run_job_when_the_service_died_requeues_counting_the_attempt(factory):
+    """Issue 19 item 9: the service process was killed (kill -9): its worker puts the job back
+    and the attempt counts; with its attempts used up the job fails (not retried forever)."""
+    job_id, last = new_job(factory), new_job(factory, max_attempts=1)
+    lost = {"service_lost": lambda: True, "solver": FakeSolver()}
+    assert run_job(job_id, factory, W1, wall_time_s=60, **lost) == REQUEUED
+    job = row(factory, job_id)
+    assert (job.status, job.attempts, job.worker_id) == ("queued", 1, None)
+    assert "service process died" in job.error
+    assert run_job(last, factory, W1, wall_time_s=60, **lost) == "failed"
+    assert "gave up after 1 attempt" in row(factory, last).error
+
+
 def test_run_job_wall_time_fails_the_job(factory):
     job_id = new_job(factory)
     assert run_job(job_id, factory, W1, wall_time_s=0.0, solver=FakeSolver()) == "failed"

@@ -163,13 +163,76 @@ def test_a_live_lease_is_never_requeued_by_any_recovery_pass(queue):
     assert (j.status, j.worker_id, j.attempts) == ("running", me, 1)
     with session_scope(queue.factory) as s:  # the worker stops renewing: the lease runs out
         s.get(JobRow, job_id).lease_expires_at = lifecycle.lease_until(-1)
-    with session_scope(queue.factory) as s:  # a supervisor that knows the worker is alive
-        out = lifecycle.recover(s, "x", worker_alive=lambda w: w == me)
-    assert out["requeued"] == [] and _row(queue.factory, job_id).status == "running"
-    queue._recover_expired()  # this queue has no such worker process
+    queue._recover_expired()  # its worker (this process) is alive, yet the lease is gone
     j = _row(queue.factory, job_id)
     assert (j.status, j.worker_id, j.lease_expires_at) == ("queued", None, None)
     assert "lease ran out" in j.error
+
+
+class _LiveWorker:
+    """Stands in for a worker process of the queue's pool: a real, live child process."""
+
+    def __init__(self) -> None:
+        self.proc = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+        self.pid = self.proc.pid
+        self._trackvib_handled = False
+
+    def is_alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self) -> None:
+        self.proc.kill()
+        self.proc.wait()
+
+
+def test_a_live_workers_expired_lease_is_requeued_and_the_worker_not_killed(queue):
+    """Issue 19 item 1: a worker of the pool that dropped its job in a storage outage (its
+    process alive, the job left to its lease) loses the job once the lease ran out; the job
+    is requeued, not failed at the wall-time limit, and the worker is not killed for it."""
+    (job_id,) = _submit(queue.factory)
+    worker = _LiveWorker()
+    queue.procs = [worker]
+    try:
+        with session_scope(queue.factory) as s:
+            lifecycle.claim_next(s, worker_id(worker.pid), lease_s=60)
+            job = s.get(JobRow, job_id)
+            job.lease_expires_at = lifecycle.lease_until(-1)  # the lease ran out
+            job.started_at = lifecycle.lease_until(-queue.settings.job_wall_time_s - 60)
+        queue._recover_expired()
+        queue._check_jobs()
+        j = _row(queue.factory, job_id)
+        assert (j.status, j.worker_id, j.attempts) == ("queued", None, 1), j.error
+        assert "lease ran out" in j.error
+        assert worker.is_alive()
+    finally:
+        queue.procs = []
+        worker.stop()
+
+
+def test_a_worker_puts_back_the_job_it_dropped_before_it_claims_another(tmp_path):
+    """A worker whose job could not be settled while the storage was down (the row still
+    names it) requeues that job itself before its next claim, not waiting for the lease."""
+    from trackvib.service.queue.worker import Worker
+
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'w.db'}", workers=0)
+    upgrade(settings.database_url)
+    w = Worker(settings, os.getppid())
+    try:
+        with session_scope(w.factory) as s:
+            limit_defaults.ensure_default_limit_set(s)
+        dropped, other = _submit(w.factory, 2)
+        with session_scope(w.factory) as s:
+            assert lifecycle.claim_next(s, w.worker_id, lease_s=60) == dropped
+        w.dropped = True  # run_job returned LOST
+        assert w.release_dropped() and not w.dropped
+        assert _row(w.factory, dropped).status == "queued"
+        assert w.claim() == dropped  # back in the queue, the oldest: claimed again
+        j = _row(w.factory, dropped)
+        assert (j.status, j.worker_id, j.attempts) == ("running", w.worker_id, 2)
+        assert "dropped the job while the storage was unavailable" in j.error
+        assert _row(w.factory, other).status == "queued"
+    finally:
+        w.engine.dispose()
 
 
 def test_the_heartbeat_renews_the_lease_and_notices_a_lost_job(queue):

@@ -86,7 +86,13 @@ class Settings(BaseSettings):
         "times more or better (413 above).",
     )
     cancel_grace_s: float = Field(
-        1.0, ge=0, description="After a cancel, a worker that has not stopped is killed."
+        30.0,
+        ge=0,
+        description="A running job's worker stops it at the solver's next progress call "
+        "after a cancel (the solver calls it during the model's assembly, between set-up "
+        "stages and moving segments and every 1 % of the steps: well under a second apart on "
+        "a normal run) and lives on; a worker that has not stopped this long (s) after the "
+        "cancel is killed (30 s: assumed, room for a loaded machine).",
     )
     lease_seconds: float = Field(
         30.0,

@@ -4,6 +4,7 @@ ballast shear coupling between neighbouring blocks. Assembled once per run."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,7 @@ from .properties import Void
 
 _TWO = np.array([[1.0, -1.0], [-1.0, 1.0]])  # a two-node spring's pattern
 _ZERO2 = np.zeros((2, 2))
+TICK_EVERY = 256  # elements or sleepers assembled between two calls of ``tick``
 
 
 class _Triplets:
@@ -101,13 +103,17 @@ def seat_support(mesh: TrackMesh, stiffness_factor: np.ndarray | None = None) ->
     )
 
 
-def add_rail_elements(mesh: TrackMesh, out: _Triplets) -> np.ndarray:
+def add_rail_elements(
+    mesh: TrackMesh, out: _Triplets, tick: Callable[[], None] | None = None
+) -> np.ndarray:
     """Rail beam elements (Euler-Bernoulli or Timoshenko, Rayleigh damping); returns each
-    element's shear parameter."""
+    element's shear parameter. ``tick()`` is called every TICK_EVERY elements."""
     w, t = mesh.rail_w_dof, mesh.rail_t_dof
     el_len = mesh.element_length_m
     el_phi = np.zeros(el_len.size)
     for e, p in enumerate(mesh.element_props):
+        if tick is not None and e % TICK_EVERY == TICK_EVERY - 1:
+            tick()
         EI = p.E_Pa * p.I_m4
         kGA = p.shear_coefficient * p.shear_modulus_Pa * p.area_m2 if p.timoshenko else None
         phi = shear_parameter(EI, kGA, el_len[e])
@@ -127,14 +133,18 @@ def add_seats(
     out: _Triplets,
     gravity_N: np.ndarray,
     g: float,
+    tick: Callable[[], None] | None = None,
 ) -> None:
     """Pads, sleeper masses, ballast springs (left out under voided sleepers), ballast blocks
     on the subgrade and the shear coupling between neighbouring blocks; their self-weight
-    (acceleration ``g``, m/s^2) is added to ``gravity_N``."""
+    (acceleration ``g``, m/s^2) is added to ``gravity_N``. ``tick()`` is called every
+    TICK_EVERY sleepers."""
     void_sleepers = {v.sleeper for v in voids}
     b_dof = mesh.ballast_dof
     n_sl = mesh.sleeper_x_m.size
     for k, p in enumerate(mesh.seat_props):
+        if tick is not None and k % TICK_EVERY == TICK_EVERY - 1:
+            tick()
         w, s, b = mesh.rail_w_dof[mesh.sleeper_node[k]], mesh.sleeper_dof[k], b_dof[k]
         out.add([w, s], support.pad_k[k] * _TWO, _ZERO2, support.pad_c[k] * _TWO)
         out.add([s], [[0.0]], [[p.sleeper_mass_kg]], [[0.0]])
@@ -169,14 +179,17 @@ def assemble(
     voids: tuple[Void, ...] = (),
     gravity: bool = True,
     stiffness_factor: np.ndarray | None = None,
+    tick: Callable[[], None] | None = None,
 ) -> AssembledTrack:
-    """Global M, C, K and the self-weight vector (zeros when ``gravity`` is off)."""
+    """Global M, C, K and the self-weight vector (zeros when ``gravity`` is off).
+    ``tick()``, if given, is called every few hundred elements and sleepers (a point where
+    the caller may stop the run by raising)."""
     triplets = _Triplets()
-    el_phi = add_rail_elements(mesh, triplets)
+    el_phi = add_rail_elements(mesh, triplets, tick)
     support = seat_support(mesh, stiffness_factor)
     gravity_N = np.zeros(mesh.n_dofs)
     g = GRAVITY_M_PER_S2 if gravity else 0.0
-    add_seats(mesh, support, voids, triplets, gravity_N, g)
+    add_seats(mesh, support, voids, triplets, gravity_N, g, tick)
     add_rail_weight(mesh, gravity_N, g)
     K, M, C = triplets.to_csr(mesh.n_dofs)
     return AssembledTrack(M, C, K, gravity_N, el_phi, support)

@@ -89,14 +89,21 @@ def newmark_constants(dt: float, gamma: float, beta: float) -> NewmarkConstants:
     )
 
 
+MIN_SETUP_SHARE = 0.02
+# progress reported while the model is built, before the set-up share is known: below the
+# first set-up fraction (MIN_SETUP_SHARE * 0.05), so progress never decreases
+BUILD_FRACTION = MIN_SETUP_SHARE * 0.05 / 2
+
+
 def setup_share(n_dofs: int, n_steps: int, n_wheels: int) -> float:
     """The part of the progress given to set-up, from the cost model's set-up and step work
-    (the compliance columns taken as a few hundred per 100 m of travel), 0.02 to 0.6."""
+    (the compliance columns taken as a few hundred per 100 m of travel), MIN_SETUP_SHARE to
+    0.6."""
     from .cost import SECONDS_PER_STEP_DOF, SECONDS_PER_STEP_WHEEL_PAIR, SETUP_SECONDS_PER_DOF
 
     setup = 3 * SETUP_SECONDS_PER_DOF * n_dofs
     steps = n_steps * (SECONDS_PER_STEP_DOF * n_dofs + SECONDS_PER_STEP_WHEEL_PAIR * n_wheels**2)
-    return float(min(0.6, max(0.02, setup / (setup + steps))))
+    return float(min(0.6, max(MIN_SETUP_SHARE, setup / (setup + steps))))
 
 
 def effective_matrix(track: TrackModel, nm: NewmarkConstants) -> sp.csr_matrix:
@@ -260,13 +267,21 @@ def run_segments(model: Model) -> tuple[Segment, ...] | None:
 
 
 def segment_inputs(
-    model: Model, whole: KernelInputs, effective: sp.csr_matrix, seg: Segment, uT: np.ndarray
+    model: Model,
+    whole: KernelInputs,
+    effective: sp.csr_matrix,
+    seg: Segment,
+    uT: np.ndarray,
+    progress: Callable[[float], None] | None = None,
 ) -> KernelInputs:
     """The kernel inputs of one segment: the active block's factor and compliance columns, the
-    held DOFs' load on it, and the rail nodes and voids inside it."""
+    held DOFs' load on it, and the rail nodes and voids inside it. ``progress(fraction of the
+    columns)`` is called after the factorisation and every 256 compliance columns."""
     a = seg.active
     lo, hi = a.dof_lo, a.dof_hi
     block = factorize(effective[lo:hi, lo:hi])
+    if progress is not None:
+        progress(0.0)
     track = model.track
     force = hold_force(track.gravity_N, track.stiffness, uT, a)
     veh = model.res.vehicle
@@ -277,7 +292,7 @@ def segment_inputs(
     vs = whole.voids.void_s[void_index]
     vb = whole.voids.void_b[void_index]
     dofs = np.unique(np.concatenate([contact, vs, vb[vb >= 0]])).astype(np.int64)
-    comp = Compliance(*inverse_columns(block, dofs, track.n_dofs, offset=lo))
+    comp = Compliance(*inverse_columns(block, dofs, track.n_dofs, progress, offset=lo))
     sl_void = -np.ones_like(whole.support.sl_void)
     for j, v in enumerate(void_index):
         sl_void[model.excitation.voids[v].sleeper] = j
@@ -408,13 +423,17 @@ def run(
     """Integrate the scenario; raise SolverError if Newton-Raphson fails.
 
     The whole track is integrated, or only the stretch near the vehicle (``active.py``,
-    ``run_segments``). ``progress(fraction)`` is called between set-up stages and during the
-    compliance columns (the first ``setup_share`` of the progress), then after every chunk
-    (about 1 % of the steps, or ``chunk_steps``); ``on_chunk(model, step, state)`` sees the
-    state there (tests).
+    ``run_segments``). ``progress(fraction)`` is called during the model's assembly (with
+    BUILD_FRACTION), between set-up stages and during the compliance columns (the first
+    ``setup_share`` of the progress), then after every chunk (about 1 % of the steps, or
+    ``chunk_steps``), and before and during each moving segment's set-up (its factor and
+    compliance columns, with the fraction reached): an exception it raises stops the run
+    there. ``on_chunk(model, step, state)`` sees the state after each chunk (tests).
     """
     t_setup = time.perf_counter()
-    model = build_model(res, excitation)
+    model = build_model(
+        res, excitation, None if progress is None else lambda: progress(BUILD_FRACTION)
+    )
     track, veh = model.track, res.vehicle
     segments = run_segments(model)
     n_active = (
@@ -460,8 +479,12 @@ def run(
             ki, seg_env, seg_state = whole, env, state
         else:
             t_seg = time.perf_counter()
+            reached = share + (1.0 - share) * seg.step_begin / n_steps
+            checkpoint = None if progress is None else lambda _f, r=reached: progress(r)
+            if checkpoint is not None:
+                checkpoint(1.0)
             hold_outside(state, seg.active)
-            ki = segment_inputs(model, whole, effective, seg, state.uT)
+            ki = segment_inputs(model, whole, effective, seg, state.uT, checkpoint)
             seg_env = scanning(env, in_range(track.n_dofs, seg.active.dof_lo, seg.active.dof_hi))
             seg_state = voids_of(state, ki.void_index, whole.void_index.size)
             setup_s += time.perf_counter() - t_seg

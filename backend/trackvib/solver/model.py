@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -46,8 +47,13 @@ def nearest_sleepers(x: np.ndarray, sleeper_x_m: np.ndarray) -> np.ndarray:
     return np.searchsorted(mid, x, side="right").astype(np.int64)
 
 
-def build_model(res: Resolved, excitation: Excitation) -> Model:
-    """Assemble the track and the wheels' path over it."""
+def build_model(
+    res: Resolved, excitation: Excitation, tick: Callable[[], None] | None = None
+) -> Model:
+    """Assemble the track and the wheels' path over it. ``tick()``, if given, is called
+    during the assembly and between the stages after it (where the caller may stop the run
+    by raising: the assembly of a long track takes seconds)."""
+    tick = tick or (lambda: None)
     s = res.scenario
     track = assemble_track(
         s.track_length_m,
@@ -55,12 +61,16 @@ def build_model(res: Resolved, excitation: Excitation) -> Model:
         excitation.voids,
         gravity=s.track_gravity,
         stiffness_factor=excitation.stiffness_factor,
+        tick=tick,
     )
+    tick()
     t_all = res.step_times_s()
     x_wheels = res.wheel_positions_m()
     x_lead = x_wheels[:, 0] + res.vehicle.wheel_offset_m[0]
     c_dofs, c_N = track.locate(x_wheels)
+    tick()
     u_ref = static_track(track, track.gravity_N)[0] if s.track_gravity else np.zeros(track.n_dofs)
+    tick()
     return Model(
         res,
         excitation,

@@ -7,6 +7,7 @@ parameter types live in ``properties.py`` and are re-exported here.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,14 +90,16 @@ def assemble_track(
     voids: tuple[Void, ...] = (),
     gravity: bool = True,
     stiffness_factor: np.ndarray | None = None,
+    tick: Callable[[], None] | None = None,
 ) -> TrackModel:
     """Mesh and assemble the track. ``regions[0]`` is the base track, covering everything.
 
     ``stiffness_factor`` (per sleeper, optional) scales the ballast and subgrade stiffness
-    (the support under the sleeper): soft spots and transitions.
+    (the support under the sleeper): soft spots and transitions. ``tick()`` is called
+    during the assembly (``assembly.assemble``).
     """
     mesh = build_mesh(length_m, regions)
-    a = assemble(mesh, tuple(voids), gravity=gravity, stiffness_factor=stiffness_factor)
+    a = assemble(mesh, tuple(voids), gravity=gravity, stiffness_factor=stiffness_factor, tick=tick)
     sup = a.support
     return TrackModel(
         length_m=length_m,

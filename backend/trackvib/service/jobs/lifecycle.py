@@ -15,9 +15,11 @@ supervisor requeued or failed it) changes nothing.
 Leases: a running job belongs to its worker until ``lease_expires_at``. The worker renews the
 lease with every progress write and from a heartbeat thread (every third of the lease,
 TRACKVIB_LEASE_SECONDS). Only a job whose lease has run out (or whose worker is known dead) is
-ever requeued, so a second service, or a restart, never takes a job a live worker runs. While
-its lease has run out a job is *shown* as queued (``shown_status``; ``stalled`` in the API):
-it is waiting to be requeued, e.g. until the storage is back after its worker died."""
+ever requeued, so a second service, or a restart, never takes a job a live worker runs; a job
+whose lease has run out is requeued whatever the state of its worker (one that dropped it
+while the storage was down, or a hung one, holds it no longer). While its lease has run out
+a job is *shown* as queued (``shown_status``; ``stalled`` in the API): it is waiting to be
+requeued, e.g. until the storage is back."""
 
 from __future__ import annotations
 
@@ -365,24 +367,24 @@ def recover(
     why: str,
     *,
     worker_dead: Callable[[str], bool] = lambda _w: False,
-    worker_alive: Callable[[str], bool] = lambda _w: False,
 ) -> dict[str, list[int]]:
-    """Apply :func:`requeue` to every running job whose lease has run out, or whose worker
+    """Apply :func:`requeue` to every running job whose lease has run out, whatever the state
+    of its worker (alive or not, its lease is gone: a worker that dropped its job while the
+    storage was down, or that cannot renew it, holds it no longer), or whose worker
     ``worker_dead(worker_id)`` says is certainly gone (e.g. a pid of this host that no longer
-    exists). A job with a live lease is never touched, nor one whose worker
-    ``worker_alive(worker_id)`` says is certainly running (the supervisor's own live workers,
-    whose heartbeat could not be written while the storage was down). Returns ids as
-    :func:`requeue_running`."""
+    exists). A job with a live lease of a live worker is never touched. The rows are locked
+    (PostgreSQL: FOR UPDATE SKIP LOCKED) so a worker renewing a lease meanwhile is not
+    overwritten. Returns ids as :func:`requeue_running`."""
     now = utcnow()
     out: dict[str, list[int]] = {"requeued": [], "failed": [], "cancelled": []}
-    for job in session.scalars(select(JobRow).where(JobRow.status == JobStatus.RUNNING)).all():
-        wid = job.worker_id or ""
-        if worker_dead(wid):
-            pass
-        elif lease_live(job, now) or worker_alive(wid):
+    running = (
+        select(JobRow).where(JobRow.status == JobStatus.RUNNING).with_for_update(skip_locked=True)
+    )
+    for job in session.scalars(running).all():
+        live = lease_live(job, now)
+        if live and not worker_dead(job.worker_id or ""):
             continue
-        reason = why if lease_live(job, now) else f"{why} (worker lease ran out)"
-        status = requeue(job, reason)
+        status = requeue(job, why if live else f"{why} (worker lease ran out)")
         out["requeued" if status == JobStatus.QUEUED else status].append(job.id)
     session.flush()
     return out

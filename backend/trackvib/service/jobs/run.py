@@ -30,7 +30,7 @@ CANCEL_POLL_S = 0.25  # and look at the cancel flag at least this often
 WALL_TIME_HINT = "TRACKVIB_JOB_WALL_TIME_S"
 
 # run_job's outcomes besides the final statuses
-REQUEUED = "requeued"  # an orderly stop (should_stop) put the job back in the queue
+REQUEUED = "requeued"  # a stop (should_stop, service_lost) put the job back in the queue
 LOST = "lost"  # the job is no longer this worker's (requeued, failed, deleted elsewhere)
 
 
@@ -44,6 +44,10 @@ class _Cancelled(_Stop):
 
 
 class _Shutdown(_Stop):
+    pass
+
+
+class _ServiceLost(_Stop):
     pass
 
 
@@ -117,14 +121,18 @@ def run_job(
     should_stop: Callable[[], bool] = lambda: False,
     solver: Any = None,
     lease_s: float = lifecycle.DEFAULT_LEASE_S,
+    service_lost: Callable[[], bool] = lambda: False,
 ) -> str:
     """Run job ``job_id`` as ``worker_id``: mark it running (unless this worker already
     claimed it), simulate with progress and cancel polling, store the result, its checks
     and alerts, and mark it succeeded; or failed / cancelled with the reason.
 
     ``should_stop()`` true (worker shutting down) puts the job back in the queue without
-    counting the attempt. ``solver`` (default: the solver adapter) has ``simulate(scenario,
-    progress=)`` and ``flatten_histories(histories)``. The job's lease (``lease_s``) is
+    counting the attempt; ``service_lost()`` true (the service process that started the
+    worker crashed or was killed) puts it back counting the attempt, so a job that crashes
+    the service is not retried forever (failed once its attempts are used up). ``solver``
+    (default: the solver adapter) has ``simulate(scenario, progress=)`` and
+    ``flatten_histories(histories)``. The job's lease (``lease_s``) is
     renewed by a heartbeat thread and every progress write. While the database cannot be
     written the run goes on (progress is not written); if the outcome cannot be stored
     either, the job is left to its lease (requeued once the storage is back). Returns the
@@ -142,7 +150,7 @@ def run_job(
                 worker_id,
                 scenario,
                 wall_time_s,
-                should_stop,
+                (should_stop, service_lost),
                 solver,
                 lease_s,
                 beat,
@@ -159,12 +167,15 @@ def run_job(
     return outcome
 
 
-def _run(job_id, factory, worker_id, scenario, wall_time_s, should_stop, solver, lease_s, beat):
+def _run(job_id, factory, worker_id, scenario, wall_time_s, stops, solver, lease_s, beat):
     started = time.monotonic()
     state = {"written": 0.0, "write_t": started, "poll_t": started}
+    should_stop, service_lost = stops
 
     def progress(fraction: float) -> None:
         now = time.monotonic()
+        if service_lost():
+            raise _ServiceLost()
         if should_stop():
             raise _Shutdown()
         if now - started > wall_time_s:
@@ -207,12 +218,14 @@ def _run(job_id, factory, worker_id, scenario, wall_time_s, should_stop, solver,
         del result
     except _Cancelled:
         return finish(JobStatus.CANCELLED, "cancelled on request")
-    except _Shutdown:
+    except (_Shutdown, _ServiceLost) as stop:
+        crash = isinstance(stop, _ServiceLost)
+        why = "the service process died while the job was running" if crash else "worker stopped"
         with session_scope(factory) as s:
             job = s.get(JobRow, job_id)
             if job is None or not lifecycle.holds(s, job_id, worker_id):
                 return LOST
-            lifecycle.requeue(job, "worker stopped", refund_attempt=True)
+            lifecycle.requeue(job, why, refund_attempt=not crash)
             return REQUEUED if job.status == JobStatus.QUEUED else job.status
     except _WallTime:
         return finish(

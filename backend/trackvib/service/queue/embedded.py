@@ -163,8 +163,8 @@ class EmbeddedQueue(JobQueue):
                 continue
             try:
                 self._settle_dead()
+                self._recover_expired()  # first: a job whose lease ran out is nobody's
                 self._check_jobs()
-                self._recover_expired()
                 self._release_waves()
             except Exception as err:
                 self._db_failed(err)
@@ -196,14 +196,11 @@ class EmbeddedQueue(JobQueue):
             self._dead.pop(wid, None)
 
     def _recover_expired(self) -> None:
-        """Requeue running jobs whose lease ran out (their worker died, e.g. while the storage
-        was down, or the service that ran them is gone)."""
-        with self._lock:
-            alive = {worker_id(p.pid) for p in self.procs if p.is_alive()}
+        """Requeue running jobs whose lease ran out, whatever the state of their worker (it
+        died, or dropped the job while the storage was down, or the service that ran them is
+        gone): a live worker that lost a lease holds that job no longer."""
         with session_scope(self.factory) as s:
-            out = lifecycle.recover(
-                s, "the worker stopped renewing its lease", worker_alive=alive.__contains__
-            )
+            out = lifecycle.recover(s, "the worker stopped renewing its lease")
         if any(out.values()):
             log.warning("requeued jobs whose lease ran out: %s", out)
 
@@ -257,6 +254,9 @@ class EmbeddedQueue(JobQueue):
                 os.kill(pid, signal.SIGKILL)
 
     def _check_jobs(self) -> None:
+        """Kill a worker that ignored a cancel for TRACKVIB_CANCEL_GRACE_S, or fail its job and
+        kill it past the wall-time limit: only for a job it holds (a live lease; a job whose
+        lease ran out was requeued first, and its worker is never killed for it)."""
         now = utcnow()
         grace = timedelta(seconds=self.settings.cancel_grace_s)
         wall = timedelta(seconds=self.settings.job_wall_time_s + KILL_MARGIN_S)
@@ -266,7 +266,9 @@ class EmbeddedQueue(JobQueue):
         with session_scope(self.factory) as s:
             for job in s.scalars(
                 select(JobRow).where(
-                    JobRow.status == JobStatus.RUNNING, JobRow.worker_id.in_(list(pids))
+                    JobRow.status == JobStatus.RUNNING,
+                    JobRow.worker_id.in_(list(pids)),
+                    JobRow.lease_expires_at > now,
                 )
             ).all():
                 pid = pids[job.worker_id]

@@ -21,7 +21,7 @@ from trackvib.service.db import (
     storage_reason,
 )
 from trackvib.service.jobs import lifecycle
-from trackvib.service.jobs.run import run_job
+from trackvib.service.jobs.run import LOST, run_job
 
 log = logging.getLogger("trackvib.worker")
 
@@ -78,7 +78,41 @@ class Worker:
     terminated = False
 
     def should_stop(self) -> bool:
-        return Worker.terminated or os.getppid() != self.parent_pid
+        """Stop: an orderly one (SIGTERM), or the service process is gone."""
+        return Worker.terminated or self.orphaned()
+
+    def orphaned(self) -> bool:
+        """True if the service process that started this worker is gone (it crashed, or was
+        killed with kill -9): not an orderly stop, so the running job's attempt counts."""
+        return os.getppid() != self.parent_pid
+
+    dropped = False  # the last job ended LOST: the rows may still name this worker
+
+    def release_dropped(self) -> bool:
+        """Put back in the queue the job this worker dropped (``run_job`` returned LOST: e.g.
+        its outcome could not be stored while the storage was down, so the row still names
+        this worker): it holds no job now, and does not wait for the lease to run out. The
+        attempt counts. True once done (False: the storage is still down; back off)."""
+        try:
+            with session_scope(self.factory) as s:
+                lifecycle.requeue_running(
+                    s,
+                    "the worker dropped the job while the storage was unavailable",
+                    worker_ids=[self.worker_id],
+                )
+        except Exception as err:
+            self._storage_failed(err)
+            return False
+        self.dropped = False
+        return True
+
+    def _storage_failed(self, err: Exception) -> None:
+        """Back off (doubling up to MAX_BACKOFF_S); log once per change of the reason."""
+        reason = storage_reason(err) if is_storage_error(err) else repr(err)
+        if reason != self.storage_problem:
+            log.warning("cannot claim jobs: %s", reason)
+            self.storage_problem = reason
+        self.backoff_s = min(MAX_BACKOFF_S, max(self.settings.poll_interval_s, 2 * self.backoff_s))
 
     def claim(self) -> int | None:
         """The id of the job this worker just moved to running, or None."""
@@ -86,13 +120,7 @@ class Worker:
             with session_scope(self.factory) as s:
                 job_id = lifecycle.claim_next(s, self.worker_id, self.settings.lease_seconds)
         except Exception as err:  # storage down: back off, log once per change
-            reason = storage_reason(err) if is_storage_error(err) else repr(err)
-            if reason != self.storage_problem:
-                log.warning("cannot claim jobs: %s", reason)
-                self.storage_problem = reason
-            self.backoff_s = min(
-                MAX_BACKOFF_S, max(self.settings.poll_interval_s, 2 * self.backoff_s)
-            )
+            self._storage_failed(err)
             return None
         if self.storage_problem is not None:
             log.warning("claiming jobs again")
@@ -101,7 +129,7 @@ class Worker:
 
     def run_forever(self) -> None:
         while not self.should_stop():
-            job_id = self.claim()
+            job_id = None if self.dropped and not self.release_dropped() else self.claim()
             if job_id is None:
                 time.sleep(max(self.settings.poll_interval_s, self.backoff_s))
                 continue
@@ -110,9 +138,11 @@ class Worker:
                 self.factory,
                 self.worker_id,
                 wall_time_s=self.settings.job_wall_time_s,
-                should_stop=self.should_stop,
+                should_stop=lambda: Worker.terminated,
+                service_lost=self.orphaned,
                 lease_s=self.settings.lease_seconds,
             )
+            self.dropped = status == LOST
             log.info("job %s: %s", job_id, status)
 
 
