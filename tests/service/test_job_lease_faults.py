@@ -17,6 +17,12 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from sqlalchemy import create_engine
+from sqlalchemy.exc import OperationalError
+from sqlalchemy.orm import Session
+
+from trackvib.service.jobs import lifecycle
+from trackvib.service.models import JobRow
 
 from .conftest import QUEUE_BACKENDS, QUICK, Service, backend_service, long_scenario, wait_for
 
@@ -45,6 +51,21 @@ def _row(db: Path, job_id: int) -> tuple:
         return con.execute(
             "SELECT status, attempts, error FROM jobs WHERE id = ?", (job_id,)
         ).fetchone()
+
+
+def _stalled(db: Path, job_id: int) -> bool:
+    """True if job ``job_id`` is running under a lease that ran out, read from the SQLite file
+    read-only (the API's reads may answer 503 while the storage is down: a token's
+    last_used_at write)."""
+    engine = create_engine(f"sqlite:///file:{db}?mode=ro&uri=true")
+    try:
+        with Session(engine) as s:
+            job = s.get(JobRow, job_id)
+            return job.status == "running" and not lifecycle.lease_live(job)
+    except OperationalError:
+        return False
+    finally:
+        engine.dispose()
 
 
 def _running(svc: Service, job_id: int, above: float = 0.0) -> dict:
@@ -85,12 +106,8 @@ def test_a_job_dropped_in_a_storage_outage_is_requeued_and_its_worker_lives(tmp_
                 lambda: b"left to its lease" in svc.log_path.read_bytes()[size:],
                 timeout=180,
             )
-            stalled = wait_for(
-                "the job to be shown stalled",
-                lambda: (j := svc.job(job["id"]))["stalled"] and j,
-                timeout=30,
-            )
-            assert stalled["status"] == "queued"
+            # its lease runs out while the storage is down (the job is "queued, stalled")
+            wait_for("the lease to run out", lambda: _stalled(db, job["id"]), timeout=60)
         finally:
             _chattr("-i", *outage_files)
         # requeued (on main it stayed stalled until the 900 s wall time, then failed and its

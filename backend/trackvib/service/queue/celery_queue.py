@@ -5,8 +5,9 @@ A sweeper thread in the API process keeps the database and the broker in step, o
 - a running job whose cancel was not honoured within TRACKVIB_CANCEL_GRACE_S: its task is
   revoked with SIGKILL and the job marked cancelled;
 - a running job past the wall-time limit (plus a margin): failed, its task killed;
-- a running job whose lease ran out (its worker died, e.g. a whole machine): requeued by the
-  one requeue rule and sent again;
+- a running job whose lease ran out (its worker died, e.g. a whole machine, or dropped it in
+  a storage outage): requeued by the one requeue rule and sent again, before the two checks
+  above, which only see jobs under a live lease;
 - queued jobs that wait longer than STALE_QUEUED_S while the broker holds fewer messages than
   there are such jobs (the broker lost them: a restart without persistence): sent again;
 - held study windows: the next wave is released into the queue (studies/settle.py) and sent.
@@ -149,7 +150,15 @@ class CeleryQueue(JobQueue):
         wall = timedelta(seconds=self.settings.job_wall_time_s + HARD_LIMIT_MARGIN_S)
         out: dict[str, list[int]] = {"killed": [], "timed_out": [], "resent": [], "released": []}
         with session_scope(self.factory) as s:
-            running = s.scalars(select(JobRow).where(JobRow.status == JobStatus.RUNNING)).all()
+            # first: a job whose lease ran out is nobody's (requeued, never failed or killed)
+            requeued = lifecycle.recover(
+                s, "the worker stopped renewing its lease", worker_dead=dead_here
+            )["requeued"]
+            running = s.scalars(
+                select(JobRow).where(
+                    JobRow.status == JobStatus.RUNNING, JobRow.lease_expires_at > now
+                )
+            ).all()
             for job in running:
                 asked, started = job.cancel_requested_at, job.started_at
                 if job.cancel_requested and asked is not None and now - asked > grace:
@@ -168,9 +177,6 @@ class CeleryQueue(JobQueue):
                         "(TRACKVIB_JOB_WALL_TIME_S); worker stopped",
                     )
                     out["timed_out"].append(job.id)
-            requeued = lifecycle.recover(
-                s, "the worker stopped renewing its lease", worker_dead=dead_here
-            )["requeued"]
             heartbeats.forget_stale_workers(s)
         with session_scope(self.factory) as s:
             released = release_waves(s, self.settings)

@@ -1,0 +1,189 @@
+"""Fault benchmarks on a real `trackvib serve` (issue 19): one function per scenario, each
+starting its own server on a temporary SQLite file and printing what it saw.
+
+- ``outage``: a job runs, the database and its WAL are made immutable (``chattr +i``, needs
+  root) for ``--outage-s`` seconds, then writable again; prints the jobs lost and failed and
+  the job's attempts, and how long after the outage it finished.
+
+A benchmark, not a test (the tests are tests/service/test_job_lease_faults.py). Keep each run
+under a minute.
+
+    python bench/fault_bench.py [--only outage] [--outage-s 10] [--lease-s 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+REPO = Path(__file__).resolve().parents[1]
+BACKEND = REPO / "backend"
+sys.path.insert(0, str(BACKEND))
+
+# a few seconds of solver time (as tests/service/conftest.py long_scenario(2.0))
+JOB = {
+    "vehicle": {"type": "moving_load", "loads_kN": [100], "offsets_m": [0]},
+    "track": "zhai-2004",
+    "track_length_m": 120,
+    "speed_kmh": 50,
+    "duration_s": 2.0,
+    "time_step_s": 1e-4,
+}
+FINAL = ("succeeded", "failed", "cancelled")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(what: str, predicate: Callable[[], Any], timeout: float = 60.0) -> Any:
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"timed out waiting for {what}")
+        time.sleep(0.1)
+
+
+def admin_token(database_url: str) -> str:
+    """A new admin API token in the (migrated) database, as `trackvib token create` does."""
+    from trackvib.service.auth import store
+    from trackvib.service.db import make_engine, make_sessionmaker, session_scope
+    from trackvib.service.migrate import upgrade
+
+    upgrade(database_url)
+    engine = make_engine(database_url)
+    try:
+        with session_scope(make_sessionmaker(engine)) as s:
+            user = store.get_user(s, "bench") or store.create_user(s, "bench", "admin")
+            return store.create_token(s, user, "admin", "fault-bench")[1]
+    finally:
+        engine.dispose()
+
+
+@contextlib.contextmanager
+def server(db: Path, workers: int = 1, **env: str) -> Iterator[httpx.Client]:
+    """`trackvib serve` on ``db`` and a free port (its log next to the database's directory);
+    yields a client of /api/v1 carrying an admin token. Stopped with SIGTERM at the end."""
+    url = f"sqlite:///{db}"
+    token = admin_token(url)
+    port = free_port()
+    full_env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(BACKEND), os.environ.get("PYTHONPATH", "")]),
+        "TRACKVIB_DATABASE_URL": url,
+        "TRACKVIB_WORKERS": str(workers),
+        "TRACKVIB_LOG_LEVEL": "warning",
+        **env,
+    }
+    cmd = [sys.executable, "-m", "trackvib.service", "serve", "--port", str(port)]
+    with open(db.parent.parent / "server.log", "ab") as log:
+        proc = subprocess.Popen(
+            cmd, cwd=REPO, env=full_env, stdout=log, stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )  # fmt: skip
+    client = httpx.Client(
+        base_url=f"http://127.0.0.1:{port}/api/v1",
+        headers={"Authorization": f"Bearer {token}"},
+        timeout=30,
+    )
+    try:
+
+        def up() -> bool:
+            if proc.poll() is not None:
+                raise RuntimeError("the server exited; see server.log")
+            with contextlib.suppress(httpx.HTTPError):
+                return client.get("/health").json()["workers_alive"] == workers
+            return False
+
+        wait_for("the server to start", up, timeout=90)
+        yield client
+    finally:
+        client.close()
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+def _chattr(flag: str, *paths: Path) -> None:
+    subprocess.run(["chattr", flag, *(str(p) for p in paths if p.exists())], check=False)
+
+
+def outage_scenario(outage_s: float = 10.0, lease_s: float = 3.0) -> dict[str, Any]:
+    """A job runs; the database and its WAL are immutable for ``outage_s`` seconds. Prints and
+    returns the jobs lost (not finished a minute after the outage) and failed, the job's
+    attempts and the seconds from the end of the outage to its end."""
+    if os.geteuid() != 0:
+        raise SystemExit("outage: chattr +i needs root")
+    with tempfile.TemporaryDirectory(prefix="fault-bench-") as tmp:
+        data = Path(tmp) / "data"
+        data.mkdir()
+        db = data / "trackvib.db"
+        files = (db, db.with_name(db.name + "-wal"))
+        with server(db, workers=1, TRACKVIB_LEASE_SECONDS=f"{lease_s:g}") as c:
+            job = c.post("/jobs", json={"scenario": JOB, "label": "outage"}).json()
+            wait_for("the job to run", lambda: c.get(f"/jobs/{job['id']}").json()["progress"] > 0)
+            _chattr("+i", *files)
+            try:
+                time.sleep(outage_s)  # the outage itself (a benchmark, not a test)
+            finally:
+                _chattr("-i", *files)
+            back = time.monotonic()
+            with contextlib.suppress(RuntimeError):
+                wait_for(
+                    "the job to finish",
+                    lambda: c.get(f"/jobs/{job['id']}").json()["status"] in FINAL,
+                    timeout=60,
+                )
+            after = time.monotonic() - back
+            got = c.get(f"/jobs/{job['id']}").json()
+            failed = c.get("/jobs", params={"status": "failed"}).json()["total"]
+    out = {
+        "outage_s": outage_s,
+        "lease_s": lease_s,
+        "jobs_lost": int(got["status"] not in FINAL),
+        "jobs_failed": failed,
+        "status": got["status"],
+        "attempts": got["attempts"],
+        "finished_s_after_outage": round(after, 1) if got["status"] in FINAL else None,
+    }
+    print("outage:", ", ".join(f"{k} {v}" for k, v in out.items()))
+    return out
+
+
+SCENARIOS: dict[str, Callable[[argparse.Namespace], Any]] = {
+    "outage": lambda a: outage_scenario(a.outage_s, a.lease_s),
+}
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--only", choices=sorted(SCENARIOS), action="append", help="scenario(s)")
+    p.add_argument("--outage-s", type=float, default=10.0, help="outage length, s")
+    p.add_argument("--lease-s", type=float, default=3.0, help="TRACKVIB_LEASE_SECONDS")
+    args = p.parse_args(argv)
+    for name in args.only or list(SCENARIOS):
+        SCENARIOS[name](args)
+
+
+if __name__ == "__main__":
+    main()
