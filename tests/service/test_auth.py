@@ -310,7 +310,7 @@ def test_first_start_creates_admin_and_writes_the_password_file(tmp_path):
         log = svc.log_path.read_text()
     finally:
         svc.stop()
-    path = db.parent / "initial-admin-password"
+    path = db.parent / "first.db.initial-admin-password"
     assert stat.S_IMODE(path.stat().st_mode) == 0o600
     password = path.read_text().strip()
     assert len(password) >= 16 and password in log and "trackvib token create" in log
@@ -342,7 +342,7 @@ def test_auth_off_serves_everyone_with_a_loud_warning(tmp_path):
         assert "NO ACCESS CONTROL" in svc.log_path.read_text()
     finally:
         svc.stop()
-    assert not (tmp_path / "initial-admin-password").exists()
+    assert not (tmp_path / "off.db.initial-admin-password").exists()
 
 
 def test_expired_token_and_demoted_user(client):

@@ -70,9 +70,22 @@ def _session_factory(settings):
     return engine, make_sessionmaker(engine)
 
 
+def initial_password_path(database_url: str) -> Path:
+    """Where the first start writes the initial admin password: named after the database
+    (``<database file>.initial-admin-password`` beside a SQLite file, like its ``.lock``;
+    ``./data/<database name>.initial-admin-password`` for another database), so two databases
+    in one folder keep their own."""
+    from sqlalchemy.engine import make_url
+
+    u = make_url(database_url)
+    name = Path(u.database).name if u.database else u.get_backend_name()
+    return data_dir(database_url) / f"{name}.{INITIAL_PASSWORD_FILE}"
+
+
 def first_start(settings) -> None:
     """With no user in the database: create ``admin`` with a random password, print it once
-    and write it to ``<data dir>/initial-admin-password`` (mode 600)."""
+    and write it to :func:`initial_password_path` (mode 600; an existing file is never
+    overwritten: the password is then only printed)."""
     from trackvib.service.auth.store import FIRST_ADMIN, ensure_first_admin
     from trackvib.service.db import session_scope
 
@@ -84,12 +97,17 @@ def first_start(settings) -> None:
         engine.dispose()
     if password is None:
         return
-    path = data_dir(settings.database_url) / INITIAL_PASSWORD_FILE
+    path = initial_password_path(settings.database_url)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    with os.fdopen(fd, "w") as f:
-        f.write(password + "\n")
-    os.chmod(path, 0o600)  # also when the file existed with other bits
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        where = f"NOT written: {path} exists and was not overwritten"
+    else:
+        with os.fdopen(fd, "w") as f:
+            f.write(password + "\n")
+        os.chmod(path, 0o600)  # whatever the umask
+        where = f"also written to {path}, mode 600"
     host = settings.host if ":" not in settings.host else f"[{settings.host}]"
     print(
         "\n".join(
@@ -97,7 +115,7 @@ def first_start(settings) -> None:
                 "=" * 72,
                 f"First start: created user {FIRST_ADMIN!r} (role admin) with the password",
                 f"    {password}",
-                f"(also written to {path}, mode 600; shown only this once).",
+                f"({where}; shown only this once).",
                 f"Log in at http://{host}:{settings.port}/ with user {FIRST_ADMIN!r}, or get an "
                 "API token for curl:",
                 f"    trackvib token create --user {FIRST_ADMIN} --role admin --name curl",

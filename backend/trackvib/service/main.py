@@ -40,6 +40,8 @@ from trackvib.service.api.routes import (
     users,
 )
 from trackvib.service.api_docs import mount_docs
+from trackvib.service.auth.hashing import PasswordPool, dummy_hash
+from trackvib.service.auth.throttle import LoginThrottle
 from trackvib.service.db import (
     StorageUnavailableError,
     is_storage_error,
@@ -200,6 +202,8 @@ def create_app(settings: Settings | None = None, queue: JobQueue | None = None) 
                 upgrade(settings.database_url)
             with session_scope(factory) as s:
                 ensure_default_limit_set(s, settings.default_limit_set)
+            if settings.auth:
+                dummy_hash()  # made now, not in the first unknown user's login
             queue.start()
 
         await run_in_threadpool(startup)
@@ -207,6 +211,7 @@ def create_app(settings: Settings | None = None, queue: JobQueue | None = None) 
             yield
         finally:
             await run_in_threadpool(queue.stop)
+            app.state.password_pool.shutdown()
             engine.dispose()
 
     app = FastAPI(
@@ -224,6 +229,8 @@ def create_app(settings: Settings | None = None, queue: JobQueue | None = None) 
     app.state.engine = engine
     app.state.session_factory = factory
     app.state.queue = queue
+    app.state.login_throttle = LoginThrottle.from_settings(settings)  # in memory: throttle.py
+    app.state.password_pool = PasswordPool(settings.login_hash_threads)
     app.state.storage_problem = None  # the last storage failure a request met (for the log)
 
     @app.exception_handler(RequestValidationError)

@@ -127,6 +127,40 @@ class Settings(BaseSettings):
     login_token_hours: float = Field(
         12.0, gt=0, description="Lifetime of the token that POST /auth/login returns."
     )
+    login_max_failures: int = Field(
+        5,
+        ge=1,
+        description="Failed logins in a row for one user name (known or not) before it is "
+        "locked out (429 + Retry-After); assumed, well under the 100 of NIST SP 800-63B "
+        "§5.2.2.",
+    )
+    login_max_failures_per_address: int = Field(
+        20,
+        ge=1,
+        description="Failed logins from one client address, whatever the names, before the "
+        "address is locked out (assumed: a few users behind one NAT may mistype).",
+    )
+    login_lockout_s: float = Field(
+        30.0,
+        gt=0,
+        description="First lockout (s); each further failure after it doubles it (assumed).",
+    )
+    login_lockout_max_s: float = Field(
+        900.0, gt=0, description="Longest lockout (s) of the back-off (assumed)."
+    )
+    login_failure_memory_s: float = Field(
+        3600.0,
+        gt=0,
+        description="A key's failed logins are forgotten after this long (s) without one "
+        "(assumed).",
+    )
+    login_hash_threads: int = Field(
+        2,
+        ge=1,
+        le=64,
+        description="Threads of the pool that verifies login passwords (argon2, CPU- and "
+        "memory-heavy); more logins at once wait for it (assumed: the 2-core machine).",
+    )
     max_queued_jobs_per_user: int = Field(
         20, ge=1, description="Queued jobs one user may have at a time (429 beyond)."
     )

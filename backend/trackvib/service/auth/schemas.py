@@ -3,12 +3,36 @@
 from __future__ import annotations
 
 from datetime import datetime
+from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
 from trackvib.service.auth.roles import Role
 
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.@-]*$"
+# A user name: the one rule of the API (UserIn) and of the CLI and store (user_name_problem)
+UserName = Annotated[
+    str,
+    Field(
+        min_length=1,
+        max_length=100,
+        pattern=NAME_PATTERN,
+        description="1 to 100 of A-Z a-z 0-9 _ . @ -, starting with a letter or digit",
+    ),
+]
+_USER_NAME = TypeAdapter(UserName)
+
+
+def user_name_problem(name: str) -> str | None:
+    """Why ``name`` is not a valid user name (None when it is): the same check as the API's."""
+    try:
+        _USER_NAME.validate_python(name)
+    except ValidationError as err:
+        return (
+            f"invalid user name {name[:120]!r}: {err.errors()[0]['msg']} (a user name has 1 to "
+            "100 of the characters A-Z a-z 0-9 _ . @ -, the first a letter or digit)"
+        )
+    return None
 
 
 class LoginIn(BaseModel):
@@ -32,7 +56,7 @@ class LoginOut(BaseModel):
 class UserIn(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    name: str = Field(min_length=1, max_length=100, pattern=NAME_PATTERN)
+    name: UserName
     role: Role
     password: str | None = Field(
         None, min_length=8, max_length=1000, description="None: a token-only user (no login)"

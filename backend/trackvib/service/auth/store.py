@@ -4,6 +4,7 @@ of a user or token adds its audit event (``by``: who made it) to the same sessio
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 
@@ -14,8 +15,11 @@ from sqlalchemy.orm import Session
 from trackvib.service import audit
 from trackvib.service.auth import hashing
 from trackvib.service.auth.roles import ROLES, at_least
+from trackvib.service.auth.schemas import user_name_problem
+from trackvib.service.db import StorageUnavailableError, storage_reason
 from trackvib.service.models import TokenRow, UserRow, utcnow
 
+log = logging.getLogger("trackvib.service.auth")
 # last_used_at is written at most this often per token (not a write on every request)
 LAST_USED_RESOLUTION = timedelta(seconds=60)
 FIRST_ADMIN = "admin"
@@ -82,8 +86,9 @@ def create_user(
     session: Session, name: str, role: str, password: str | None = None, *, by: str | None = None
 ) -> UserRow:
     _check_role(role)
-    if not name or len(name) > 100:
-        raise AuthError("bad_name", "a user name has 1 to 100 characters")
+    problem = user_name_problem(name)
+    if problem is not None:
+        raise AuthError("bad_name", problem)
     if get_user(session, name) is not None:
         raise AuthError("exists", f"user {name!r} exists")
     row = UserRow(
@@ -218,17 +223,30 @@ def authenticate_token(session: Session, secret: str) -> Principal:
         row.last_used_at = now
         try:
             session.commit()
-        except SQLAlchemyError:  # a read-only or full database must not refuse reads
+        except (SQLAlchemyError, StorageUnavailableError, OSError) as err:
+            # bookkeeping only: a read-only, full or vanished database must not refuse reads
             session.rollback()
+            log.info(
+                "token %s: last_used_at not written (%s)", principal.token_id, storage_reason(err)
+            )
     return principal
 
 
-def login(session: Session, name: str, password: str, lifetime: timedelta) -> tuple[UserRow, str]:
-    """Check a user name and password; a new token with the user's role, valid ``lifetime``."""
+def password_hash_of(session: Session, name: str) -> str | None:
+    """The hash a login of ``name`` is verified against: None for an unknown or token-only
+    user (verified against a dummy hash all the same, hashing.verify_login). Ends the read
+    transaction, so no database connection is held during the slow verification."""
     user = get_user(session, name)
-    # verify against a dummy hash for unknown users too, so timing does not tell names apart
-    ok = hashing.verify_password(user.password_hash if user else _dummy_hash(), password)
-    if user is None or not ok:
+    password_hash = user.password_hash if user else None
+    session.rollback()
+    return password_hash
+
+
+def login_token(session: Session, name: str, lifetime: timedelta) -> tuple[UserRow, str]:
+    """After the password of ``name`` was verified: a new token with the user's role, valid
+    ``lifetime``. AuthError for a disabled (or meanwhile removed) user."""
+    user = get_user(session, name)
+    if user is None:
         raise AuthError("bad_credentials", "wrong user name or password")
     if user.disabled:
         raise AuthError("user_disabled", f"user {name!r} is disabled")
@@ -236,13 +254,18 @@ def login(session: Session, name: str, password: str, lifetime: timedelta) -> tu
     return user, secret
 
 
-_DUMMY: list[str] = []
-
-
-def _dummy_hash() -> str:
-    if not _DUMMY:
-        _DUMMY.append(hashing.hash_password(hashing.new_password()))
-    return _DUMMY[0]
+def record_lockouts(session: Session, lockouts: list) -> None:
+    """One ``auth.lockout`` audit event per lockout (``throttle.Lockout``) that starts: target
+    ``user`` (the name tried) or ``address``; made by the service itself."""
+    for lock in lockouts:
+        audit.record(
+            session,
+            audit.SYSTEM,
+            "auth.lockout",
+            lock.kind,
+            lock.key,
+            after={"failures": lock.failures, "locked_for_s": lock.seconds},
+        )
 
 
 def ensure_first_admin(session: Session) -> str | None:
