@@ -115,12 +115,15 @@ def login_flood_scenario(seconds: float = 8.0, throttled: bool = False) -> None:
         before = _latencies_ms(api, "/jobs", seconds)
         stop = threading.Event()
         codes: Counter[int] = Counter()
+        counted = threading.Lock()
 
         def flood(i: int) -> None:
             with httpx.Client(base_url=srv.url, timeout=60) as c:
                 while not stop.is_set():
                     body = {"username": "eve" if i % 2 else f"u{i}", "password": "wrong"}
-                    codes[c.post("/auth/login", json=body).status_code] += 1
+                    code = c.post("/auth/login", json=body).status_code
+                    with counted:
+                        codes[code] += 1
 
         threads = [threading.Thread(target=flood, args=(i,)) for i in range(FLOOD_THREADS)]
         for t in threads:
