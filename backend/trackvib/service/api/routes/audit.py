@@ -18,7 +18,8 @@ def list_audit_events(
     session: SessionDep,
     page: PageDep,
     target_type: Annotated[
-        str | None, Query(max_length=50, description="limit_set, alert, job, user or token")
+        str | None,
+        Query(max_length=50, description="limit_set, alert, job, user, token or address"),
     ] = None,
     target_id: Annotated[str | None, Query(max_length=200)] = None,
     action: Annotated[
