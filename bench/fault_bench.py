@@ -4,11 +4,17 @@ starting its own server on a temporary SQLite file and printing what it saw.
 - ``outage``: a job runs, the database and its WAL are made immutable (``chattr +i``, needs
   root) for ``--outage-s`` seconds, then writable again; prints the jobs lost and failed and
   the job's attempts, and how long after the outage it finished.
+- ``login_flood``: GET /jobs median latency before and during a flood of wrong-password logins
+  from 16 threads (no workers). The throttle's limits are raised out of reach by default, so
+  the run measures the worst case (a flood from many addresses) that only the bounded argon2
+  pool (TRACKVIB_LOGIN_HASH_THREADS) protects against; ``--throttled`` keeps the default
+  limits (the flood then gets 429 after 20 failures).
 
 A benchmark, not a test (the tests are tests/service/test_job_lease_faults.py). Keep each run
 under a minute.
 
     python bench/fault_bench.py [--only outage] [--outage-s 10] [--lease-s 3]
+    python bench/fault_bench.py --only login_flood [--seconds 8] [--throttled]
 """
 
 from __future__ import annotations
@@ -18,10 +24,13 @@ import contextlib
 import os
 import signal
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+from collections import Counter
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -42,6 +51,7 @@ JOB = {
     "time_step_s": 1e-4,
 }
 FINAL = ("succeeded", "failed", "cancelled")
+FLOOD_THREADS = 16
 
 
 def free_port() -> int:
@@ -170,8 +180,66 @@ def outage_scenario(outage_s: float = 10.0, lease_s: float = 3.0) -> dict[str, A
     return out
 
 
+def _latencies_ms(api: httpx.Client, path: str, seconds: float) -> list[float]:
+    out: list[float] = []
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        t0 = time.perf_counter()
+        api.get(path).raise_for_status()
+        out.append((time.perf_counter() - t0) * 1e3)
+    return out
+
+
+def login_flood_scenario(seconds: float = 8.0, throttled: bool = False) -> None:
+    """GET /jobs median latency (ms) before and during a 16-thread wrong-password flood."""
+    env = {"TRACKVIB_LOGIN_HASH_THREADS": "2"}
+    if not throttled:
+        env |= {
+            "TRACKVIB_LOGIN_MAX_FAILURES": "1000000000",
+            "TRACKVIB_LOGIN_MAX_FAILURES_PER_ADDRESS": "1000000000",
+        }
+    with tempfile.TemporaryDirectory(prefix="fault-bench-") as tmp:
+        data = Path(tmp) / "data"
+        data.mkdir()
+        with server(data / "trackvib.db", workers=0, **env) as api:
+            mode = "default throttle" if throttled else "throttle out of reach: the pool alone"
+            print(f"login flood ({FLOOD_THREADS} threads, {mode}):")
+            _flood(api, seconds)
+
+
+def _flood(api: httpx.Client, seconds: float) -> None:
+    """Prints GET /jobs latencies before and during the flood, and the logins' answers."""
+    api.post("/users", json={"name": "eve", "role": "viewer", "password": "right-pass"})
+    before = _latencies_ms(api, "/jobs", seconds)
+    stop = threading.Event()
+    codes: Counter[int] = Counter()
+    counted = threading.Lock()
+
+    def flood(i: int) -> None:
+        with httpx.Client(base_url=api.base_url, timeout=60) as c:
+            while not stop.is_set():
+                body = {"username": "eve" if i % 2 else f"u{i}", "password": "wrong"}
+                code = c.post("/auth/login", json=body).status_code
+                with counted:
+                    codes[code] += 1
+
+    threads = [threading.Thread(target=flood, args=(i,)) for i in range(FLOOD_THREADS)]
+    for t in threads:
+        t.start()
+    try:
+        during = _latencies_ms(api, "/jobs", seconds)
+    finally:
+        stop.set()
+        for t in threads:
+            t.join(60)
+    print(f"  GET /jobs median before: {statistics.median(before):8.1f} ms ({len(before)} GETs)")
+    print(f"  GET /jobs median during: {statistics.median(during):8.1f} ms ({len(during)} GETs)")
+    print(f"  login answers during the flood: {dict(sorted(codes.items()))}")
+
+
 SCENARIOS: dict[str, Callable[[argparse.Namespace], Any]] = {
     "outage": lambda a: outage_scenario(a.outage_s, a.lease_s),
+    "login_flood": lambda a: login_flood_scenario(a.seconds, a.throttled),
 }
 
 
@@ -180,6 +248,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--only", choices=sorted(SCENARIOS), action="append", help="scenario(s)")
     p.add_argument("--outage-s", type=float, default=10.0, help="outage length, s")
     p.add_argument("--lease-s", type=float, default=3.0, help="TRACKVIB_LEASE_SECONDS")
+    p.add_argument("--seconds", type=float, default=8.0, help="login_flood: each phase, s")
+    p.add_argument("--throttled", action="store_true", help="login_flood: default throttle")
     args = p.parse_args(argv)
     for name in args.only or list(SCENARIOS):
         SCENARIOS[name](args)
