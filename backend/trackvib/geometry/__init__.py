@@ -13,7 +13,13 @@ from trackvib.geometry.en13848 import (
     sd_per_window,
     window_grid,
 )
-from trackvib.geometry.recording import Profile, RecordingError, parse_csv, profile_from_arrays
+from trackvib.geometry.recording import (
+    Profile,
+    RecordingError,
+    parse_csv,
+    profile_from_arrays,
+    read_csv,
+)
 
 __all__ = [
     "D1_MAX_WAVELENGTH_M",
@@ -27,6 +33,7 @@ __all__ = [
     "isolated_defects",
     "parse_csv",
     "profile_from_arrays",
+    "read_csv",
     "sd_per_window",
     "window_grid",
 ]

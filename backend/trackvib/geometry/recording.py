@@ -24,8 +24,9 @@ import csv
 import io
 import math
 import zlib
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import BinaryIO
 
 import numpy as np
 
@@ -47,6 +48,9 @@ SPIKE_MM = 15.0  # assumed: a sample this far from the mean of its two neighbour
 MAX_SAMPLES = 2_000_000  # 500 km at 0.25 m
 # assumed: MAX_SAMPLES rows of three columns at up to 50 characters a row
 MAX_CSV_BYTES = 100_000_000
+CHUNK_ROWS = 50_000  # rows turned into numbers at a time (assumed: a few ms of work each)
+READ_BYTES = 1 << 16  # bytes read (or unpacked) from the stream at a time (assumed)
+GZIP_MAGIC = b"\x1f\x8b"
 
 # how an upload's level values are signed: value -> what it means
 SIGNS: dict[str, str] = {
@@ -77,6 +81,10 @@ class RecordingError(ValueError):
         self.column = column
         self.msg = msg
         self.row = row
+
+
+class RecordingFileError(RecordingError):
+    """A file that cannot be read as text at all: not UTF-8, or a broken gzip file."""
 
 
 class RecordingTooLargeError(RecordingError):
@@ -110,7 +118,7 @@ def gunzip(data: bytes, max_bytes: int = MAX_CSV_BYTES) -> bytes:
         try:
             out += d.decompress(rest, max_bytes + 1 - len(out))
         except zlib.error as err:
-            raise RecordingError(None, f"not a readable gzip file: {err}") from None
+            raise RecordingFileError(None, f"not a readable gzip file: {err}") from None
         if len(out) > max_bytes or d.unconsumed_tail:
             raise RecordingTooLargeError(
                 None,
@@ -118,7 +126,7 @@ def gunzip(data: bytes, max_bytes: int = MAX_CSV_BYTES) -> bytes:
                 "recording may hold: split the recording",
             )
         if not d.eof:
-            raise RecordingError(None, "the gzip file is truncated")
+            raise RecordingFileError(None, "the gzip file is truncated")
         rest = d.unused_data
     return bytes(out)
 
@@ -162,23 +170,91 @@ class Profile:
 
 
 def parse_csv(text: str, max_gap_m: float = MAX_GAP_M, sign: str = DEFAULT_SIGN) -> Profile:
-    """A recording from CSV text with a header line naming the columns (any order; other
-    columns are refused so a misspelt one is not silently dropped). The delimiter (comma,
-    semicolon or tab) is the header line's; with a semicolon or tab a decimal comma is read
-    too. ``sign``: the convention of the file's levels (one of SIGNS)."""
-    factor = check_sign(sign)
-    text = text.lstrip("\ufeff")
-    first = next((ln for ln in io.StringIO(text) if ln.strip()), None)
-    if first is None:
-        raise RecordingError(CHAINAGE, "the file is empty (expected a header line)")
-    delim = _delimiter(first)
-    decimal_comma = delim != ","
-    reader = csv.reader(io.StringIO(text), delimiter=delim)
-    header: list[str] = []
-    for row in reader:
-        if row and any(c.strip() for c in row):
-            header = [h.strip() for h in row]
+    """A recording from CSV text (``read_csv`` of its UTF-8 bytes)."""
+    return read_csv(io.BytesIO(text.encode("utf-8")), max_gap_m=max_gap_m, sign=sign)
+
+
+class _Chunks(io.RawIOBase):
+    """A read-only binary stream over an iterator of byte chunks."""
+
+    def __init__(self, chunks: Iterator[bytes]) -> None:
+        self._chunks = chunks
+        self._rest = b""
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, b) -> int:
+        while not self._rest:
+            self._rest = next(self._chunks, b"")
+            if not self._rest:
+                return 0
+        n = min(len(b), len(self._rest))
+        b[:n] = self._rest[:n]
+        self._rest = self._rest[n:]
+        return n
+
+
+def _unpacked_chunks(stream: BinaryIO, max_bytes: int) -> Iterator[bytes]:
+    """The content of ``stream`` in chunks of at most READ_BYTES: as it is, or gunzipped
+    (one or more members, found by the gzip magic) and then at most ``max_bytes``."""
+    pending = stream.read(READ_BYTES)
+    if pending[:2] != GZIP_MAGIC:
+        while pending:
+            yield pending
+            pending = stream.read(READ_BYTES)
+        return
+    d = zlib.decompressobj(wbits=16 + zlib.MAX_WBITS)
+    total = 0
+    while True:
+        if d.eof:  # a member ended: another may follow
+            pending = d.unused_data or stream.read(READ_BYTES)
+            if not pending:
+                return
+            d = zlib.decompressobj(wbits=16 + zlib.MAX_WBITS)
+        elif not pending:
+            pending = stream.read(READ_BYTES)
+            if not pending:
+                raise RecordingFileError(None, "the gzip file is truncated")
+        try:
+            out = d.decompress(pending, READ_BYTES)
+        except zlib.error as err:
+            raise RecordingFileError(None, f"not a readable gzip file: {err}") from None
+        pending = d.unconsumed_tail
+        total += len(out)
+        if total > max_bytes:
+            raise RecordingTooLargeError(
+                None,
+                f"the gzip file decompresses to more than {max_bytes / 1e6:g} MB, the most a "
+                "recording may hold: split the recording",
+            )
+        if out:
+            yield out
+
+
+def _text_lines(stream: BinaryIO, max_bytes: int) -> Iterator[str]:
+    """The lines of ``stream`` (plain or gzip) as UTF-8 text, a BOM dropped; a
+    RecordingFileError when it is not UTF-8."""
+    raw = io.BufferedReader(_Chunks(_unpacked_chunks(stream, max_bytes)), READ_BYTES)
+    text = io.TextIOWrapper(raw, encoding="utf-8-sig", newline="")
+    try:
+        yield from text
+    except UnicodeDecodeError:
+        raise RecordingFileError(None, "the file is not UTF-8 text") from None
+
+
+def _header(lines: Iterator[str]) -> tuple[str, list[str], int]:
+    """(delimiter, column names, file lines before the header) of the CSV's header line, the
+    first line that is not blank."""
+    skipped = 0
+    for line in lines:
+        if line.strip():
             break
+        skipped += 1
+    else:
+        raise RecordingError(CHAINAGE, "the file is empty (expected a header line)")
+    delim = _delimiter(line)
+    header = [h.strip() for h in next(csv.reader([line], delimiter=delim))]
     unknown = [h for h in header if h not in COLUMNS]
     if unknown:
         raise RecordingError(
@@ -190,46 +266,99 @@ def parse_csv(text: str, max_gap_m: float = MAX_GAP_M, sign: str = DEFAULT_SIGN)
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
         raise RecordingError(dup, f"column {dup!r} appears twice in the header line")
-    width = len(header)
-    rows: list[list[str]] = []
-    line_of: list[int] = []  # the file line of each row (for the messages)
-    for row in reader:
-        if len(row) != width or not row[0].strip():
-            if not row or all(not c.strip() for c in row):
-                continue
-            if len(row) != width:
-                hint = ""
-                if delim == "," and len(row) > width:
-                    hint = (
-                        ": a decimal comma needs a semicolon or tab delimiter "
-                        "(e.g. 12000,25;-1,5), or write the decimals with a point"
-                    )
-                raise RecordingError(
-                    header[min(len(row), width - 1)],
-                    f"line {reader.line_num} has {len(row)} values, the header {width}{hint}",
-                    len(rows),
-                )
-        rows.append(row)
-        line_of.append(reader.line_num)
-    cells_of = list(zip(*rows, strict=True)) if rows else [() for _ in header]
-    cols: dict[str, list[float]] = {}
-    for h, cells in zip(header, cells_of, strict=True):
+    return delim, header, skipped + 1
+
+
+def _numbers(
+    header: list[str], rows: list[list[str]], line_of: list[int], first: int, comma: bool
+) -> list[np.ndarray]:
+    """The columns of one chunk of rows as float arrays; ``first``: the chunk's first sample."""
+    out = []
+    for h, cells in zip(header, zip(*rows, strict=True), strict=True):
         try:
-            cols[h] = (
-                [float(c.replace(",", ".")) for c in cells]
-                if decimal_comma
-                else list(map(float, cells))
-            )
+            values = [float(c.replace(",", ".")) for c in cells] if comma else [*map(float, cells)]
         except ValueError:
-            i = next(i for i, c in enumerate(cells) if not _is_number(c, decimal_comma))
+            i = next(i for i, c in enumerate(cells) if not _is_number(c, comma))
             raise RecordingError(
-                h, f"line {line_of[i]}: {cells[i].strip()!r} is not a number", i
+                h, f"line {line_of[i]}: {cells[i].strip()!r} is not a number", first + i
             ) from None
-    right = cols.get(LEVEL_RIGHT)
+        out.append(np.array(values, dtype=float))
+    return out
+
+
+def read_csv(
+    stream: BinaryIO,
+    max_gap_m: float = MAX_GAP_M,
+    sign: str = DEFAULT_SIGN,
+    *,
+    max_samples: int | None = None,
+    max_bytes: int = MAX_CSV_BYTES,
+    chunk_rows: int = CHUNK_ROWS,
+    progress: Callable[[int], None] | None = None,
+) -> Profile:
+    """A recording from a binary stream of CSV (UTF-8; gzip-compressed is unpacked, at most
+    ``max_bytes`` then), read as it comes: a header line naming the columns (any order; other
+    columns are refused so a misspelt one is not silently dropped), the delimiter (comma,
+    semicolon or tab) the header line's; with a semicolon or tab a decimal comma is read too.
+    ``sign``: the convention of the file's levels (one of SIGNS). At most ``max_samples``
+    rows (default MAX_SAMPLES) are read: the next one is refused before the rest of the
+    stream is read. The rows are turned into numbers ``chunk_rows`` at a time; ``progress``
+    (the rows read so far) is called after each chunk."""
+    factor = check_sign(sign)
+    cap = MAX_SAMPLES if max_samples is None else max_samples
+    lines = _text_lines(stream, max_bytes)
+    try:
+        delim, header, before = _header(lines)
+        comma = delim != ","
+        width = len(header)
+        reader = csv.reader(lines, delimiter=delim)
+        parts: list[list[np.ndarray]] = []
+        rows: list[list[str]] = []
+        line_of: list[int] = []  # the file line of each row of the chunk (for the messages)
+        n = 0  # rows in the chunks already converted
+        for row in reader:
+            if len(row) != width or not row[0].strip():
+                if not row or all(not c.strip() for c in row):
+                    continue
+                if len(row) != width:
+                    hint = ""
+                    if delim == "," and len(row) > width:
+                        hint = (
+                            ": a decimal comma needs a semicolon or tab delimiter "
+                            "(e.g. 12000,25;-1,5), or write the decimals with a point"
+                        )
+                    raise RecordingError(
+                        header[min(len(row), width - 1)],
+                        f"line {before + reader.line_num} has {len(row)} values, the header "
+                        f"{width}{hint}",
+                        n + len(rows),
+                    )
+            if n + len(rows) >= cap:
+                raise RecordingError(
+                    CHAINAGE,
+                    f"more than {cap} samples, the most a recording may hold: split the recording",
+                    cap,
+                )
+            rows.append(row)
+            line_of.append(before + reader.line_num)
+            if len(rows) == chunk_rows:
+                parts.append(_numbers(header, rows, line_of, n, comma))
+                n += len(rows)
+                rows, line_of = [], []
+                if progress is not None:
+                    progress(n)
+        if rows or not parts:
+            parts.append(_numbers(header, rows, line_of, n, comma))
+            n += len(rows)
+            if progress is not None and rows:
+                progress(n)
+    except csv.Error as err:
+        raise RecordingError(None, f"unreadable CSV: {err}") from None
+    cols = {h: np.concatenate([p[j] for p in parts]) for j, h in enumerate(header)}
     return profile_from_arrays(
         cols[CHAINAGE],
-        [factor * v for v in cols[LEVEL]],
-        None if right is None else [factor * v for v in right],
+        factor * cols[LEVEL],
+        None if LEVEL_RIGHT not in cols else factor * cols[LEVEL_RIGHT],
         max_gap_m=max_gap_m,
     )
 

@@ -66,7 +66,8 @@ BODYLESS_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 
 
 class BodySizeLimit:
-    """Pure ASGI middleware: request bodies above ``max_bytes`` get 413 before any parsing.
+    """Pure ASGI middleware: request bodies above ``max_bytes`` get 413 before any parsing (by
+    their Content-Length; a body without one is read here up to the limit).
     ``routes``: routes with their own limit, ``(method, path regex, max_bytes, 413 text)``
     (the recording upload's, ``routes/recordings.body_limit``)."""
 
@@ -95,6 +96,10 @@ class BodySizeLimit:
             if n > max_bytes:
                 await self._reply(send, 413, too_large, "body_too_large")
                 return
+            # the server holds the body to its Content-Length: it passes through unbuffered,
+            # so a large upload (a recording) is never held in memory here
+            await self.app(scope, receive, send)
+            return
         body = bytearray()
         more = True
         while more:

@@ -4,14 +4,14 @@ The EN 13848 quality is computed on upload with the line's current version and a
 from __future__ import annotations
 
 import re
-from typing import Annotated, Any
+from typing import Annotated, Any, BinaryIO
 
 from fastapi import APIRouter, HTTPException, Path, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from pydantic import ValidationError
 from starlette.datastructures import UploadFile
 
-from trackvib.geometry import RecordingError, parse_csv, profile_from_arrays
+from trackvib.geometry import RecordingError, profile_from_arrays, read_csv
 from trackvib.geometry import recording as fmt
 from trackvib.service import audit, crud, lines, recording_compare, recordings
 from trackvib.service.api.deps import (
@@ -134,7 +134,7 @@ async def _decoded(line_id: str, request: Request) -> Request:
             ["header", "content-encoding"],
             "unsupported_media_type",
         )
-    body = _unpacked(line_id, await request.body(), ["body"])
+    body = await run_in_threadpool(_unpacked, line_id, await request.body(), ["body"])
     sent = False
 
     async def receive() -> dict[str, Any]:
@@ -175,6 +175,13 @@ def _from_json(line_id: str, raw: bytes) -> tuple[RecordingIn, Any]:
     return body, profile
 
 
+def _read_upload(file: BinaryIO, sign: str) -> Any:
+    """The uploaded CSV (or .csv.gz, found by its content) read as a stream from its spooled
+    file, in a worker thread: the sample cap stops the reading (geometry.recording.read_csv)."""
+    file.seek(0)
+    return read_csv(file, sign=sign)
+
+
 async def _from_form(line_id: str, request: Request) -> tuple[RecordingIn, Any]:
     try:
         form = await request.form()
@@ -213,17 +220,14 @@ async def _from_form(line_id: str, request: Request) -> tuple[RecordingIn, Any]:
                 for e in err.errors()
             ]
         ) from None
-    data = await upload.read()
-    if data[:2] == GZIP_MAGIC:  # a .csv.gz (found by its content, whatever its name)
-        data = _unpacked(line_id, data, ["body", "file"])
     try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
+        profile = await run_in_threadpool(_read_upload, upload.file, body.sign)
+    except fmt.RecordingTooLargeError as err:
         raise error(
-            422, f"recording for line {line_id!r}: the file is not UTF-8 text", ["body", "file"]
+            413, f"recording for line {line_id!r}: {err.msg}", ["body", "file"], "body_too_large"
         ) from None
-    try:
-        profile = await run_in_threadpool(parse_csv, text, sign=body.sign)
+    except fmt.RecordingFileError as err:
+        raise error(422, f"recording for line {line_id!r}: {err.msg}", ["body", "file"]) from None
     except RecordingError as err:
         raise _column_error(line_id, err, csv_rows=True) from None
     return body, profile
@@ -294,7 +298,7 @@ async def create_recording(
     if ctype == "multipart/form-data":
         body, profile = await _from_form(line_id, request)
     elif ctype == "application/json":
-        body, profile = _from_json(line_id, await request.body())
+        body, profile = await run_in_threadpool(_from_json, line_id, await request.body())
     else:
         raise error(
             415,
