@@ -203,6 +203,14 @@ def study_unmeasured(
     return per_window, out(study.unmeasured_stretches(rec, windows))
 
 
+def run_margins(track: Any, sections: list[dict[str, Any]], vehicle: Any, speed_kmh: float):
+    """One run's own margins (``study.margins_for``), to build each of its windows with; the
+    run was checked by ``plan_study``."""
+    from trackvib import study
+
+    return study.margins_for(track, sections, vehicle, speed_kmh)
+
+
 def study_window_scenario(
     window,
     track: Any,
@@ -212,10 +220,12 @@ def study_window_scenario(
     profile: tuple[Any, Any] | dict[str, Any] | None,
     run: int,
     run_in_profile: str | None = None,
+    margins: Any = None,
 ) -> dict[str, Any]:
     """The scenario of one window x run. ``profile``: (chainage_m, level_mm) arrays of a
     recording (``run_in_profile``: what the margins meet beyond it, None: it must cover the
-    model), a random-irregularity spec, or None. Raises ScenarioInvalidError."""
+    model), a random-irregularity spec, or None. ``margins``: the run's ``run_margins``
+    (computed here when None). Raises ScenarioInvalidError."""
     from trackvib import study
 
     irregularity = (
@@ -230,6 +240,7 @@ def study_window_scenario(
             speed_kmh=speed_kmh,
             irregularity=irregularity,
             extra={"output_interval_s": WINDOW_OUTPUT_INTERVAL_S},
+            margins=margins,
         )
     except ValueError as err:
         loc = ["recording_id"] if "record" in str(err).lower() else ["runs", run]

@@ -42,20 +42,30 @@ def sleeper_positions(length_m: float, regions: list[Region]) -> np.ndarray:
     return np.array(xs)
 
 
+def region_index(regions: list[Region], x: np.ndarray) -> np.ndarray:
+    """``props_at`` for many chainages at once: the index of the region whose properties
+    apply at each ``x`` (the last region holding it; the base track ``regions[0]`` else)."""
+    idx = np.zeros(x.size, dtype=int)
+    for i, r in enumerate(regions):
+        idx[(r.start_m <= x) & (x < r.end_m)] = i
+    return idx
+
+
 def rail_nodes(length_m: float, sleepers: np.ndarray, regions: list[Region]):
-    """Rail node chainages (every sleeper is a node) and the sleeper node indices."""
+    """Rail node chainages (every sleeper is a node) and the sleeper node indices. Each bay
+    between cuts (rail end, sleepers, rail end) is split into ``elements_per_bay`` x its share
+    of a spacing (at least one) equal elements, with the properties at the bay's middle."""
     x0 = track_start_m(regions)
     cuts = np.concatenate([[x0], sleepers, [x0 + length_m]])
-    xs = [x0]
-    sleeper_node = []
-    for i in range(len(cuts) - 1):
-        a, b = cuts[i], cuts[i + 1]
-        props = props_at(regions, 0.5 * (a + b))
-        n_el = max(1, round(props.elements_per_bay * (b - a) / props.sleeper_spacing_m))
-        xs.extend(a + (b - a) * np.arange(1, n_el + 1) / n_el)
-        if i < len(sleepers):
-            sleeper_node.append(len(xs) - 1)
-    return np.array(xs), np.array(sleeper_node, dtype=int)
+    a, b = cuts[:-1], cuts[1:]
+    idx = region_index(regions, 0.5 * (a + b))
+    per_bay = np.array([r.props.elements_per_bay for r in regions])[idx]
+    spacing = np.array([r.props.sleeper_spacing_m for r in regions])[idx]
+    n_el = np.maximum(1, np.round(per_bay * (b - a) / spacing)).astype(int)
+    ends = np.cumsum(n_el)
+    k = np.arange(1, ends[-1] + 1) - np.repeat(ends - n_el, n_el)  # 1..n_el in each bay
+    inner = np.repeat(a, n_el) + np.repeat(b - a, n_el) * k / np.repeat(n_el, n_el)
+    return np.concatenate([[x0], inner]), ends[: len(sleepers)].astype(int)
 
 
 @dataclass(frozen=True)

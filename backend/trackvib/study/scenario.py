@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .windows import Window, margins_for
+from .windows import Margins, Window, margins_for
 
 TOL_M = 1e-6  # pieces shorter than this are dropped, m (as solver/coverage.py's TOL_M)
 
@@ -163,6 +163,7 @@ def window_scenario(
     speed_kmh: float,
     irregularity: RecordedProfile | dict | None = None,
     extra: dict | None = None,
+    margins: Margins | None = None,
 ) -> dict:
     """The scenario dict of one window x run.
 
@@ -179,12 +180,14 @@ def window_scenario(
       random-irregularity spec (``{"spectrum", "seed", ...}``: passed on as it is; the solver
       evaluates the PSD components at the true chainage, so every window meets the same rail),
       or None (smooth rail);
-    - ``extra``: further scenario keys (``time_step_s``, ``output_interval_s``, ``solver``...).
+    - ``extra``: further scenario keys (``time_step_s``, ``output_interval_s``, ``solver``...);
+    - ``margins``: this run's ``margins_for`` when the caller has it (one per run, not one per
+      window).
     """
     if not speed_kmh > 0:
         raise ValueError(f"a line study needs a speed above 0 km/h, got {speed_kmh!r}")
     v = speed_kmh / 3.6
-    own = margins_for(track, sections, vehicle, speed_kmh)
+    own = margins if margins is not None else margins_for(track, sections, vehicle, speed_kmh)
     x0, x1 = window.model_from_m, window.model_to_m
     if window.from_m - x0 < own.run_in_m - 1e-6 or x1 - window.to_m < own.run_out_m - 1e-6:
         raise ValueError(

@@ -4,18 +4,24 @@ them in waves: studies/settle.py ``release_waves``)."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from sqlalchemy.orm import Session
 
 from trackvib.service import crud, lines, solver_adapter
-from trackvib.service.errors import RefusalError, detail_item
+from trackvib.service.errors import RefusalError, detail_item, refusal
 from trackvib.service.jobs.calibration import calibration
 from trackvib.service.models import LimitSetRow, StudyRow
 from trackvib.service.request_checks import check_scenario, limit_set_or_422
 from trackvib.service.studies import inputs, settle
 from trackvib.service.studies.schemas import DEFAULT_RUN_IN_PROFILE, StudyCreate
+
+# Most distinct window x run scenarios one estimate checks with the solver (assumed: a check
+# takes about 0.1 s on this shared 2-core machine, so an estimate works 15 s at most);
+# beyond it the estimate is a 422 (submitting the study checks every window anyway).
+MAX_ESTIMATE_CHECKS = 150
 
 
 @dataclass(frozen=True)
@@ -25,7 +31,8 @@ class Planned:
     line: inputs.LineInput
     recording: inputs.RecordingInput | None
     plan: Any  # solver_adapter.StudyPlan
-    scenarios: dict[tuple[int, int], tuple[dict, dict]]  # (window, run) -> (scenario, cost)
+    # (window, run) -> (scenario, cost); empty for an estimate (``plan(every_window=False)``)
+    scenarios: dict[tuple[int, int], tuple[dict, dict]]
     limit_set: LimitSetRow | None
     from_m: float  # the range, widened to whole sections
     to_m: float
@@ -33,10 +40,12 @@ class Planned:
     # per window index, and merged: where the windows model rail beyond the recording
     unmeasured: dict[int, list[dict[str, float]]] = field(default_factory=dict)
     unmeasured_stretches: list[dict[str, float]] = field(default_factory=list)
+    costs: dict[tuple[int, int], dict] = field(default_factory=dict)  # (window, run) -> cost
+    checks: int = 0  # the solver scenario checks made
 
     @property
     def solver_seconds(self) -> float:
-        return sum(cost["expected_seconds"] for _, cost in self.scenarios.values())
+        return sum(cost["expected_seconds"] for cost in self.costs.values())
 
 
 def run_label(run: dict[str, Any]) -> str:
@@ -45,8 +54,39 @@ def run_label(run: dict[str, Any]) -> str:
     return run.get("label") or f"{vehicle} at {run['speed_kmh']:g} km/h"
 
 
-def plan(session: Session, body: StudyCreate, settings) -> Planned:
-    """Everything a study needs, checked; raises a 404/409/422 naming the field at fault."""
+def shape_key(data: dict[str, Any]) -> str:
+    """A window x run scenario with its chainages taken from its rail start and a measured
+    profile left out: two windows with one key cost the solver the same (the mesh, the run and
+    the time step are all relative to the rail start, and the cost model does not read the
+    profile's values; names and labels of sections change nothing)."""
+    x0 = float(data["track_start_m"])
+
+    def rel(v: Any) -> float:
+        return round(float(v) - x0, 6)
+
+    key = {k: v for k, v in data.items() if k not in ("track_start_m", "irregularity")}
+    irregularity = data.get("irregularity")
+    if irregularity is not None and "profile" not in irregularity:
+        key["irregularity"] = irregularity  # a random spec: the same for every window
+    key["start_position_m"] = rel(data["start_position_m"])
+    key["track_length_m"] = round(float(data["track_length_m"]), 6)
+    key["duration_s"] = round(float(data["duration_s"]), 9)
+    key["sections"] = [
+        {
+            **{k: v for k, v in sec.items() if k not in ("id", "label")},
+            "start_m": rel(sec["start_m"]),
+            "end_m": rel(sec["end_m"]),
+        }
+        for sec in data.get("sections") or []
+    ]
+    return json.dumps(key, sort_keys=True, default=str)
+
+
+def plan(session: Session, body: StudyCreate, settings, every_window: bool = True) -> Planned:
+    """Everything a study needs, checked; raises a 404/409/422 naming the field at fault.
+    ``every_window``: check each window x run scenario with the solver (a submit); False (an
+    estimate): one check per distinct ``shape_key`` (at most MAX_ESTIMATE_CHECKS), its cost
+    shared by the windows of that shape, and no scenarios kept."""
     lines.refuse_archived(session, body.line_id, ["body", "line_id"])
     line = inputs.line_version(session, body.line_id, body.line_version)
     recording = None
@@ -77,22 +117,64 @@ def plan(session: Session, body: StudyCreate, settings) -> Planned:
         # the solver evaluates the seeded PSD components at the true chainage: every window
         # meets the same rail
         profile = body.irregularity.model_dump()
+    recorded = isinstance(profile, tuple)
     scenarios: dict[tuple[int, int], tuple[dict, dict]] = {}
+    costs: dict[tuple[int, int], dict] = {}
+    shapes: dict[str, dict] = {}
+    checks = 0
     for r, run in enumerate(runs):
+        margins = solver_adapter.run_margins(
+            line.track, line.sections, run["vehicle"], run["speed_kmh"]
+        )
+
         for w in study_plan.windows:
-            try:
-                data = solver_adapter.study_window_scenario(
-                    w, line.track, line.sections, run["vehicle"], run["speed_kmh"], profile, r,
-                    run_in,
-                )  # fmt: skip
-            except solver_adapter.ScenarioInvalidError as err:
-                raise _invalid(err, ["body"]) from err
-            scenarios[(w.index, r)] = check_scenario(data, settings, ["body", "runs", r])
+            loc = ["body", "runs", r]
+            if every_window:
+                checks += 1
+                data = _window(line, run, r, run_in, margins, w, profile)
+                scenarios[(w.index, r)] = check_scenario(data, settings, loc)
+                costs[(w.index, r)] = scenarios[(w.index, r)][1]
+                continue
+            # the shape without the recording's cut (the cheap part of a window's scenario)
+            data = _window(line, run, r, run_in, margins, w, None if recorded else profile)
+            key = shape_key(data)
+            if key not in shapes:
+                if checks >= MAX_ESTIMATE_CHECKS:
+                    raise _too_many_shapes(len(study_plan.windows), len(runs))
+                checks += 1
+                full = _window(line, run, r, run_in, margins, w, profile) if recorded else data
+                shapes[key] = check_scenario(full, settings, loc)[1]
+            costs[(w.index, r)] = shapes[key]
     per_window, stretches = unmeasured
     return Planned(
         line, recording, study_plan, scenarios, limit_set, from_m, to_m,
         run_in_profile=run_in, unmeasured=per_window, unmeasured_stretches=stretches,
+        costs=costs, checks=checks,
     )  # fmt: skip
+
+
+def _window(line, run: dict, r: int, run_in, margins, w, irregularity: Any) -> dict[str, Any]:
+    """The scenario of window ``w`` x run ``r`` (a 422 naming the field when it cannot be
+    built)."""
+    try:
+        return solver_adapter.study_window_scenario(
+            w, line.track, line.sections, run["vehicle"], run["speed_kmh"], irregularity, r,
+            run_in, margins,
+        )  # fmt: skip
+    except solver_adapter.ScenarioInvalidError as err:
+        raise _invalid(err, ["body"]) from err
+
+
+def _too_many_shapes(windows: int, runs: int) -> RefusalError:
+    return refusal(
+        422,
+        f"the study's {windows} windows x {runs} runs take more than {MAX_ESTIMATE_CHECKS} "
+        "distinct solver checks to estimate (windows across section changes each differ): "
+        "estimate a shorter range (to_m) or fewer runs at a time",
+        ["body", "to_m"],
+        "estimate_too_large",
+        max_checks=MAX_ESTIMATE_CHECKS,
+    )
 
 
 def _invalid(err: solver_adapter.ScenarioInvalidError, loc: list) -> RefusalError:
@@ -110,10 +192,10 @@ def estimate(session: Session, planned: Planned, settings) -> dict[str, Any]:
     workers at the rate measured on its recent jobs (jobs/calibration.py)."""
     workers = max(int(settings.workers), 1)
     windows = len(planned.plan.windows)
-    jobs = len(planned.scenarios)
+    jobs = len(planned.costs)
     cal = calibration(session)
     # the slowest worker's share: whole jobs are spread over the workers
-    per_job = sorted((c["expected_seconds"] for _, c in planned.scenarios.values()), reverse=True)
+    per_job = sorted((c["expected_seconds"] for c in planned.costs.values()), reverse=True)
     loads = [0.0] * workers
     for t in per_job:
         loads[loads.index(min(loads))] += t

@@ -69,7 +69,8 @@ def _study(session, study_id: int) -> StudyRow:
     summary="Plan a study without submitting it: window count and estimated time",
 )
 def estimate_study(body: StudyCreate, session: SessionDep, settings: SettingsDep) -> dict:
-    return create.estimate(session, create.plan(session, body, settings), settings)
+    planned = create.plan(session, body, settings, every_window=False)
+    return create.estimate(session, planned, settings)
 
 
 @router.api_route(
