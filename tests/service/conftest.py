@@ -6,6 +6,8 @@
 - ``service``: a real `trackvib serve` process (uvicorn + worker pool) on a temporary SQLite
   file and a free loopback port, shared by the session. Tests that use it, or start their own
   ``Service``, are marked ``e2e`` automatically (see tests/conftest.py).
+- ``served``: the in-process app behind a real uvicorn in a thread, for a test that holds a
+  request mid-way with an event.
 
 Every API call carries a token: ``Service`` puts an admin token into its database before it
 starts (``service.token``) and its ``client`` sends it; the in-process ``client`` sends
@@ -365,3 +367,24 @@ def make_client(migrated_db, tmp_path, request) -> Iterator[Callable[..., TestCl
 def client(make_client) -> TestClient:
     """The app in-process on its own migrated database, no workers (see ``make_client``)."""
     return make_client()
+
+
+@pytest.fixture
+def served(make_client):
+    """The in-process app served by a real uvicorn on a loopback port, in a thread (so a test
+    can hold a request mid-way with an event, in this process); yields (base URL, headers)."""
+    import threading
+
+    import uvicorn
+
+    c = make_client()
+    port = free_port()
+    server = uvicorn.Server(
+        uvicorn.Config(c.app, host="127.0.0.1", port=port, lifespan="off", log_level="warning")
+    )
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    wait_for("the server", lambda: server.started, timeout=60)
+    yield f"http://127.0.0.1:{port}/api/v1", dict(c.headers)
+    server.should_exit = True
+    thread.join(timeout=30)

@@ -9,12 +9,6 @@ from typing import Any
 
 import httpx
 import numpy as np
-import pytest
-import uvicorn
-
-from helpers import wait_for
-
-from .conftest import free_port
 
 LINE: dict[str, Any] = {
     "id": "PS1",
@@ -51,23 +45,6 @@ def test_a_csv_beyond_the_sample_cap_is_refused_before_its_tail_is_read(client, 
     assert item["loc"] == ["body", "chainage_m"], item
     assert f"more than {cap}" in item["msg"] and "'PS1'" in item["msg"], item
     assert client.get(f"/lines/{LINE['id']}/recordings").json()["items"] == []
-
-
-@pytest.fixture
-def served(make_client):
-    """The in-process app served by a real uvicorn on a loopback port, in a thread (so a
-    test can hold the parser with an event); yields (base URL, headers)."""
-    c = make_client()
-    port = free_port()
-    server = uvicorn.Server(
-        uvicorn.Config(c.app, host="127.0.0.1", port=port, lifespan="off", log_level="warning")
-    )
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    wait_for("the server", lambda: server.started, timeout=60)
-    yield f"http://127.0.0.1:{port}/api/v1", dict(c.headers)
-    server.should_exit = True
-    thread.join(timeout=30)
 
 
 def test_health_answers_while_an_upload_is_parsed(served, monkeypatch):

@@ -6,10 +6,16 @@ field."""
 
 from __future__ import annotations
 
+import json
+import socket
+import threading
 from typing import Any
 
+import httpx
+import numpy as np
 import pytest
 
+from helpers import wait_for
 from trackvib.service import solver_adapter
 
 SOFT = {"ballast": {"stiffness_N_per_m": 6e7}}
@@ -102,3 +108,93 @@ def test_a_study_beyond_the_estimate_cap_is_a_422_naming_the_field(client, count
     assert item["loc"] == ["body", "to_m"], item
     assert "more than 5" in item["msg"] and "runs" in item["msg"], item
     assert len(counted) == 5  # the work stopped at the cap
+
+
+def test_an_estimate_on_a_recording_gives_the_submitted_jobs_figures(client, counted):
+    """On a recording (each window cuts its own stretch of it), the estimate's shared checks
+    give the solver seconds of the jobs the submit then stores, each checked on its own."""
+    from sqlalchemy import create_engine, select
+    from sqlalchemy.orm import Session
+
+    from trackvib.service.models import JobRow
+
+    assert client.post("/lines", json=SHORT).status_code == 201
+    x = np.arange(0.0, 9_000.125, 0.25)
+    z = 1.5 + np.sin(2 * np.pi * x / 23.0)
+    r = client.post(
+        "/lines/EST2/recordings",
+        json={"name": "run", "chainage_m": x.tolist(), "longitudinal_level_mm": z.tolist()},
+    )
+    assert r.status_code == 201, r.text[:300]
+    body = {
+        "line_id": "EST2",
+        "from_m": 0,
+        "to_m": 9_000,
+        "recording_id": r.json()["id"],
+        "runs": RUNS[:1],
+        "window_m": 500,
+    }
+    est = client.post("/studies/estimate", json=body)
+    assert est.status_code == 200, est.text[:500]
+    est = est.json()
+    assert len(counted) < est["jobs"] == 18
+    study = client.post("/studies", json=body)
+    assert study.status_code == 202, study.text[:500]
+    engine = create_engine(client.database_url)
+    try:
+        with Session(engine) as s:
+            seconds = s.scalars(
+                select(JobRow.expected_seconds).where(JobRow.study_id == study.json()["id"])
+            ).all()
+    finally:
+        engine.dispose()
+    assert len(seconds) == est["jobs"]
+    assert est["solver_seconds"] == pytest.approx(sum(seconds), rel=1e-9, abs=2e-3)
+
+
+def test_an_estimate_stops_when_its_client_goes_away(served, monkeypatch):
+    """A real server: the first solver check of an estimate is held until the server has seen
+    the client disconnect (the plan's stop event); the plan then stops before its next check."""
+    from trackvib.service.studies import create
+
+    base, headers = served
+    stops: list[threading.Event] = []
+    ended: dict[str, Any] = {}
+    reached = threading.Event()
+    real_plan, real_validate = create.plan, solver_adapter.validate
+
+    def plan(*args, stop=None, **kw):
+        stops.append(stop)
+        try:
+            return real_plan(*args, stop=stop, **kw)
+        except BaseException as err:
+            ended["error"] = err
+            raise
+        finally:
+            ended["done"] = True
+
+    checks: list[bool] = []
+
+    def validate(data):
+        reached.set()
+        checks.append(stops[0].wait(120))  # held until the disconnect is seen
+        return real_validate(data)
+
+    monkeypatch.setattr(create, "plan", plan)
+    monkeypatch.setattr(solver_adapter, "validate", validate)
+    with httpx.Client(base_url=base, headers=headers, timeout=120) as c:
+        assert c.post("/lines", json=LINE).status_code == 201
+    payload = json.dumps({"line_id": "EST1", "from_m": 0, "to_m": 120_000, "runs": RUNS})
+    url = httpx.URL(base)
+    request = (
+        f"POST {url.path}/studies/estimate HTTP/1.1\r\nHost: {url.host}:{url.port}\r\n"
+        + "".join(f"{k}: {v}\r\n" for k, v in headers.items() if k.lower() != "host")
+        + f"content-type: application/json\r\ncontent-length: {len(payload)}\r\n\r\n{payload}"
+    )
+    with socket.create_connection((url.host, url.port)) as sock:
+        sock.sendall(request.encode())
+        assert reached.wait(120), "the estimate never reached the solver"
+    # the socket is closed: the server sees the disconnect and the plan stops
+    wait_for("the plan to end", lambda: ended.get("done"), timeout=120)
+    assert checks == [True]  # one check, released by the stop event, and no other
+    assert isinstance(ended.get("error"), create.PlanStoppedError), ended

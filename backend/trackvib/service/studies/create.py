@@ -5,6 +5,7 @@ them in waves: studies/settle.py ``release_waves``)."""
 from __future__ import annotations
 
 import json
+import threading
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -82,11 +83,22 @@ def shape_key(data: dict[str, Any]) -> str:
     return json.dumps(key, sort_keys=True, default=str)
 
 
-def plan(session: Session, body: StudyCreate, settings, every_window: bool = True) -> Planned:
+class PlanStoppedError(Exception):
+    """``plan`` stopped before its next solver check: its ``stop`` event was set."""
+
+
+def plan(
+    session: Session,
+    body: StudyCreate,
+    settings,
+    every_window: bool = True,
+    stop: threading.Event | None = None,
+) -> Planned:
     """Everything a study needs, checked; raises a 404/409/422 naming the field at fault.
     ``every_window``: check each window x run scenario with the solver (a submit); False (an
     estimate): one check per distinct ``shape_key`` (at most MAX_ESTIMATE_CHECKS), its cost
-    shared by the windows of that shape, and no scenarios kept."""
+    shared by the windows of that shape, and no scenarios kept. ``stop`` (e.g. set when the
+    client went away): PlanStoppedError before the next solver check."""
     lines.refuse_archived(session, body.line_id, ["body", "line_id"])
     line = inputs.line_version(session, body.line_id, body.line_version)
     recording = None
@@ -129,6 +141,8 @@ def plan(session: Session, body: StudyCreate, settings, every_window: bool = Tru
 
         for w in study_plan.windows:
             loc = ["body", "runs", r]
+            if stop is not None and stop.is_set():
+                raise PlanStoppedError()
             if every_window:
                 checks += 1
                 data = _window(line, run, r, run_in, margins, w, profile)

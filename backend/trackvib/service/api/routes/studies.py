@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import asyncio
+import threading
 from typing import Annotated, Any
 
-from fastapi import APIRouter, HTTPException, Path, Query
+from fastapi import APIRouter, HTTPException, Path, Query, Request
+from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
 from sqlalchemy import func, select
 
@@ -68,9 +71,27 @@ def _study(session, study_id: int) -> StudyRow:
     responses=ERRORS,
     summary="Plan a study without submitting it: window count and estimated time",
 )
-def estimate_study(body: StudyCreate, session: SessionDep, settings: SettingsDep) -> dict:
-    planned = create.plan(session, body, settings, every_window=False)
-    return create.estimate(session, planned, settings)
+async def estimate_study(
+    body: StudyCreate, request: Request, session: SessionDep, settings: SettingsDep
+) -> Any:
+    """The plan is made in a worker thread, and stops when the client goes away."""
+    stop = threading.Event()
+
+    async def watch() -> None:  # the body is read: the next message is the disconnect
+        while (await request.receive())["type"] != "http.disconnect":
+            pass
+        stop.set()
+
+    watcher = asyncio.create_task(watch())
+    try:
+        planned = await run_in_threadpool(
+            create.plan, session, body, settings, every_window=False, stop=stop
+        )
+        return await run_in_threadpool(create.estimate, session, planned, settings)
+    except create.PlanStoppedError:
+        return Response(status_code=499)  # nobody reads it: the client went away
+    finally:
+        watcher.cancel()
 
 
 @router.api_route(
