@@ -9,12 +9,17 @@ starting its own server on a temporary SQLite file and printing what it saw.
   the run measures the worst case (a flood from many addresses) that only the bounded argon2
   pool (TRACKVIB_LOGIN_HASH_THREADS) protects against; ``--throttled`` keeps the default
   limits (the flood then gets 429 after 20 failures).
+- ``large_csv``: uploads a large recording CSV (default 400,000 rows, 100 km at 0.25 m, some
+  6 MB, with the recording body limit raised for it) and, while it is uploaded and parsed,
+  times ``GET /health`` every 0.1 s; prints the slowest and median /health latency during the
+  upload, the upload's status and time, and the server's RSS before, at peak and after.
 
 A benchmark, not a test (the tests are tests/service/test_job_lease_faults.py). Keep each run
 under a minute.
 
     python bench/fault_bench.py [--only outage] [--outage-s 10] [--lease-s 3]
     python bench/fault_bench.py --only login_flood [--seconds 8] [--throttled]
+    python bench/fault_bench.py --only large_csv [--rows 400000]
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 BACKEND = REPO / "backend"
@@ -52,6 +58,8 @@ JOB = {
 }
 FINAL = ("succeeded", "failed", "cancelled")
 FLOOD_THREADS = 16
+DX = 0.25  # m between the large CSV's samples
+DEADLINE_S = 50.0  # the large CSV scenario stops probing after this (assumed)
 
 
 def free_port() -> int:
@@ -88,9 +96,10 @@ def admin_token(database_url: str) -> str:
 
 
 @contextlib.contextmanager
-def server(db: Path, workers: int = 1, **env: str) -> Iterator[httpx.Client]:
+def server(db: Path, workers: int = 1, **env: str) -> Iterator[tuple[httpx.Client, int]]:
     """`trackvib serve` on ``db`` and a free port (its log next to the database's directory);
-    yields a client of /api/v1 carrying an admin token. Stopped with SIGTERM at the end."""
+    yields a client of /api/v1 carrying an admin token and the server's pid. Stopped with
+    SIGTERM at the end."""
     url = f"sqlite:///{db}"
     token = admin_token(url)
     port = free_port()
@@ -123,7 +132,7 @@ def server(db: Path, workers: int = 1, **env: str) -> Iterator[httpx.Client]:
             return False
 
         wait_for("the server to start", up, timeout=90)
-        yield client
+        yield client, proc.pid
     finally:
         client.close()
         proc.send_signal(signal.SIGTERM)
@@ -149,7 +158,7 @@ def outage_scenario(outage_s: float = 10.0, lease_s: float = 3.0) -> dict[str, A
         data.mkdir()
         db = data / "trackvib.db"
         files = (db, db.with_name(db.name + "-wal"))
-        with server(db, workers=1, TRACKVIB_LEASE_SECONDS=f"{lease_s:g}") as c:
+        with server(db, workers=1, TRACKVIB_LEASE_SECONDS=f"{lease_s:g}") as (c, _pid):
             job = c.post("/jobs", json={"scenario": JOB, "label": "outage"}).json()
             wait_for("the job to run", lambda: c.get(f"/jobs/{job['id']}").json()["progress"] > 0)
             _chattr("+i", *files)
@@ -180,6 +189,67 @@ def outage_scenario(outage_s: float = 10.0, lease_s: float = 3.0) -> dict[str, A
     return out
 
 
+def _rss_mb(pid: int) -> float:
+    """Resident memory of process ``pid`` and its children (the worker pool), MB."""
+    total = 0.0
+    pids = [pid]
+    with contextlib.suppress(OSError):
+        pids += [int(p) for p in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    for p in pids:
+        try:
+            for line in Path(f"/proc/{p}/status").read_text().splitlines():
+                if line.startswith("VmRSS:"):
+                    total += int(line.split()[1]) / 1024
+        except OSError:
+            pass
+    return total
+
+
+def large_csv_scenario(rows: int = 400_000) -> None:
+    """Upload a CSV of ``rows`` samples; print /health latency during it and the RSS."""
+    x = np.arange(rows) * DX
+    y = np.round(1.5 * np.sin(2 * np.pi * x / 10.0), 3)
+    body = ("chainage_m,longitudinal_level_mm\n" + "\n".join(
+        f"{a:.2f},{b:.3f}" for a, b in zip(x, y, strict=True)) + "\n").encode()  # fmt: skip
+    limit = str(len(body) + 10**6)
+    with tempfile.TemporaryDirectory(prefix="fault-bench-") as tmp:
+        data = Path(tmp) / "data"
+        data.mkdir()
+        with server(data / "trackvib.db", 0, TRACKVIB_MAX_RECORDING_BODY_BYTES=limit) as (api, pid):
+            line = {"id": "BIG", "name": "large csv", "track": "zhai-2004",
+                    "sections": [{"id": "A", "start_m": 0, "end_m": float(x[-1])}]}  # fmt: skip
+            assert api.post("/lines", json=line).status_code == 201
+            before = _rss_mb(pid)
+            out: dict[str, object] = {}
+
+            def upload() -> None:
+                t0 = time.monotonic()
+                files = {"file": ("big.csv", body, "text/csv")}
+                r = api.post("/lines/BIG/recordings", files=files, data={"name": "big"})
+                out["status"], out["seconds"] = r.status_code, time.monotonic() - t0
+
+            t = threading.Thread(target=upload, daemon=True)
+            t.start()
+            latencies, peak = [], before
+            deadline = time.monotonic() + DEADLINE_S
+            with httpx.Client(base_url=str(api.base_url), timeout=120) as probe:
+                while t.is_alive() and time.monotonic() < deadline:
+                    t0 = time.monotonic()
+                    probe.get("/health")
+                    latencies.append(time.monotonic() - t0)
+                    peak = max(peak, _rss_mb(pid))
+                    time.sleep(0.1)
+            after = _rss_mb(pid)
+    status = out.get("status", f"unfinished after {DEADLINE_S:g} s")
+    print(f"large CSV: {rows} rows, {len(body) / 1e6:.1f} MB -> {status} "
+          f"in {out.get('seconds', DEADLINE_S):.1f} s")  # fmt: skip
+    if latencies:
+        median, slowest = statistics.median(latencies) * 1e3, max(latencies) * 1e3
+        print(f"  /health during the upload: {len(latencies)} probes, median {median:.0f} ms, "
+              f"slowest {slowest:.0f} ms")  # fmt: skip
+    print(f"  server RSS: before {before:.0f} MB, peak {peak:.0f} MB, after {after:.0f} MB")
+
+
 def _latencies_ms(api: httpx.Client, path: str, seconds: float) -> list[float]:
     out: list[float] = []
     end = time.monotonic() + seconds
@@ -201,7 +271,7 @@ def login_flood_scenario(seconds: float = 8.0, throttled: bool = False) -> None:
     with tempfile.TemporaryDirectory(prefix="fault-bench-") as tmp:
         data = Path(tmp) / "data"
         data.mkdir()
-        with server(data / "trackvib.db", workers=0, **env) as api:
+        with server(data / "trackvib.db", workers=0, **env) as (api, _pid):
             mode = "default throttle" if throttled else "throttle out of reach: the pool alone"
             print(f"login flood ({FLOOD_THREADS} threads, {mode}):")
             _flood(api, seconds)
@@ -240,6 +310,7 @@ def _flood(api: httpx.Client, seconds: float) -> None:
 SCENARIOS: dict[str, Callable[[argparse.Namespace], Any]] = {
     "outage": lambda a: outage_scenario(a.outage_s, a.lease_s),
     "login_flood": lambda a: login_flood_scenario(a.seconds, a.throttled),
+    "large_csv": lambda a: large_csv_scenario(a.rows),
 }
 
 
@@ -250,6 +321,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--lease-s", type=float, default=3.0, help="TRACKVIB_LEASE_SECONDS")
     p.add_argument("--seconds", type=float, default=8.0, help="login_flood: each phase, s")
     p.add_argument("--throttled", action="store_true", help="login_flood: default throttle")
+    p.add_argument("--rows", type=int, default=400_000, help="large_csv: CSV rows")
     args = p.parse_args(argv)
     for name in args.only or list(SCENARIOS):
         SCENARIOS[name](args)
