@@ -1,13 +1,17 @@
 """Test configuration for the whole suite.
 
 - ``tests/helpers.py`` is importable from every test module.
-- Markers are added here by where a test lives and what it uses, so a new test is marked
-  without anyone remembering to (``make test-fast`` deselects all three; ``make test`` runs all):
-  - ``browser``: everything under tests/browser/ (headless Chromium against a real server);
-  - ``e2e``: a test that uses a real `trackvib serve` process: it requests the ``service``,
-    ``celery_service`` or ``fresh_db`` fixture, or its function starts a ``Service`` itself;
+- Markers (``make test-fast`` deselects all three; ``make test`` runs all):
+  - ``browser``: everything under tests/browser/ (headless Chromium against a real server),
+    added here by location, with ``e2e``;
+  - ``e2e``: a test that starts a real `trackvib serve` or `trackvib worker` process, in a
+    fixture of any scope or in its body, carries it explicitly (module ``pytestmark`` or
+    ``@pytest.mark.e2e``). ``Service.start()`` (and the Celery workers' and the dashboard
+    server's start) refuse to run in a test without it, and a test requesting one of the
+    session's servers (``SERVER_FIXTURES``) is refused at setup, so the rule enforces itself;
   - ``slow``: the modules in ``SLOW_MODULES`` (migrations in subprocesses, the schema fuzz
-    run); slow physics and CLI tests carry an explicit ``@pytest.mark.slow``.
+    run); slow physics tests and every test running CLI subprocesses carry an explicit
+    ``@pytest.mark.slow``.
 """
 
 import os
@@ -23,7 +27,8 @@ sys.path.insert(0, str(TESTS))
 # 127.0.0.1. tests/service/test_security.py checks the default list with this variable unset.
 os.environ.setdefault("TRACKVIB_ALLOWED_HOSTS", "127.0.0.1,localhost,::1,testserver")
 
-E2E_FIXTURES = {"service", "fresh_db", "celery_service"}
+# session-scoped real servers: started by the first test that asks, so checked per test
+SERVER_FIXTURES = {"service", "server", "celery_service"}
 SLOW_MODULES = {
     TESTS / "service" / "test_migrations.py",  # alembic up/down/up in subprocesses
     TESTS / "service" / "test_schema_fuzz.py",  # property-based sweep of every operation
@@ -35,12 +40,20 @@ def pytest_collection_modifyitems(config, items) -> None:
         path = Path(str(item.path))
         if TESTS / "browser" in path.parents:
             item.add_marker(pytest.mark.browser)
-        function = getattr(item, "function", None)
-        starts_service = function is not None and "Service" in function.__code__.co_names
-        if E2E_FIXTURES & set(item.fixturenames) or starts_service:
             item.add_marker(pytest.mark.e2e)
         if path in SLOW_MODULES:
             item.add_marker(pytest.mark.slow)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item) -> None:
+    """Record the test for ``infra.require_e2e`` (fixtures are set up after this hook)."""
+    import infra
+
+    infra.CURRENT_TEST[:] = [item]
+    if SERVER_FIXTURES & set(item.fixturenames):
+        used = ", ".join(sorted(SERVER_FIXTURES & set(item.fixturenames)))
+        infra.require_e2e(f"a real server ({used})")
 
 
 # ---- real Redis and PostgreSQL servers (tests/infra.py), one each per session -------------

@@ -43,6 +43,21 @@ def _wait(what: str, ok, timeout: float, log: Path | None = None) -> None:
     raise RuntimeError(f"{what} did not come up within {timeout:g} s\n{tail}")
 
 
+# The test being set up or run (tests/conftest.py sets it): a server start checks its markers.
+CURRENT_TEST: list = []
+
+
+def require_e2e(what: str) -> None:
+    """Refuse to start ``what`` (a `trackvib serve` or worker process) in a test that is not
+    marked ``e2e``: `make test-fast` deselects e2e, so an unmarked server test would slow it."""
+    item = CURRENT_TEST[-1] if CURRENT_TEST else None
+    if item is not None and item.get_closest_marker("e2e") is None:
+        raise RuntimeError(
+            f"{what} started in {item.nodeid}, which is not marked e2e: add "
+            "`pytestmark = pytest.mark.e2e` to its module (or `@pytest.mark.e2e` to the test)"
+        )
+
+
 class RedisServer:
     """`redis-server` on a free loopback port, data (AOF) in ``directory``."""
 
@@ -227,6 +242,7 @@ class CeleryWorkers:
         return proc
 
     def start(self) -> CeleryWorkers:
+        require_e2e("`trackvib worker`")
         for _ in range(self.n):
             self.start_one()
         return self

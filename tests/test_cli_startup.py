@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 BACKEND = Path(__file__).resolve().parents[1] / "backend"
 SMALL = {
     "vehicle": {"type": "moving_load", "loads_kN": [100], "offsets_m": [0]},
@@ -17,6 +19,8 @@ SMALL = {
     "duration_s": 0.05,
     "time_step_s": 2e-4,
 }
+
+pytestmark = pytest.mark.slow  # every test runs the CLI or Python in a subprocess
 
 
 def _python(code: str, *args: str) -> str:

@@ -117,6 +117,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow  # a CLI subprocess
 def test_cli_invalid_scenario_exits_2_with_reasons(tmp_path):
     path = tmp_path / "bad.json"
     path.write_text(json.dumps({**BASE, "duration_s": -1, "speed_mph": 1}))
@@ -126,6 +127,7 @@ def test_cli_invalid_scenario_exits_2_with_reasons(tmp_path):
     assert proc.stdout == ""
 
 
+@pytest.mark.slow  # a CLI subprocess
 def test_cli_not_json_exits_2(tmp_path):
     path = tmp_path / "bad.json"
     path.write_text("{not json")
@@ -188,6 +190,7 @@ def test_cli_simulate_writes_result_file(tmp_path):
     assert json.loads(proc.stdout)["run"]["steps"] == 200
 
 
+@pytest.mark.slow  # a CLI subprocess
 def test_cli_presets_lists_parameters():
     proc = _cli("presets")
     assert proc.returncode == 0

@@ -24,6 +24,7 @@ import httpx
 import pytest
 
 from helpers import wait_for
+from infra import require_e2e
 
 REPO = Path(__file__).resolve().parents[2]
 BACKEND = REPO / "backend"
@@ -88,6 +89,7 @@ class Server:
         return proc.stdout
 
     def start(self) -> Server:
+        require_e2e("the dashboard's `trackvib serve`")  # browser tests are e2e by location
         # migrate first (the same as `trackvib migrate`), then the users, then serve
         subprocess.run(
             [sys.executable, "-m", "trackvib.service", "migrate"],

@@ -5,7 +5,7 @@
   route test that needs no job to run: validation, 4xx shapes, CRUD, presets, docs.
 - ``service``: a real `trackvib serve` process (uvicorn + worker pool) on a temporary SQLite
   file and a free loopback port, shared by the session. Tests that use it, or start their own
-  ``Service``, are marked ``e2e`` automatically (see tests/conftest.py).
+  ``Service``, must be marked ``e2e`` (``pytestmark``): ``Service.start()`` refuses otherwise.
 
 Every API call carries a token: ``Service`` puts an admin token into its database before it
 starts (``service.token``) and its ``client`` sends it; the in-process ``client`` sends
@@ -34,6 +34,7 @@ from fastapi.testclient import TestClient
 
 from auth_helpers import bearer, make_token
 from helpers import wait_for
+from infra import require_e2e
 
 REPO = Path(__file__).resolve().parents[2]
 BACKEND = REPO / "backend"
@@ -121,6 +122,7 @@ class Service:
         return f"http://127.0.0.1:{self.port}"
 
     def start(self) -> Service:
+        require_e2e("`trackvib serve`")
         self.port = free_port()
         env = {
             **os.environ,

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
 from auth_helpers import bearer
 
 from .conftest import QUICK, SOFT_BALLAST, partial_limit_set
@@ -227,6 +229,7 @@ def _engineer(service) -> dict[str, str]:
     return bearer(tok.json()["token"])
 
 
+@pytest.mark.e2e  # the real `service`
 def test_alerts_record_the_token_user_and_resolve_needs_a_comment(service):
     c = service.client
     body = partial_limit_set({"name": "audit-tiny", "quantities": TINY})
@@ -267,6 +270,7 @@ def test_alerts_record_the_token_user_and_resolve_needs_a_comment(service):
     assert res["before"]["status"] == "acknowledged" and res["after"]["status"] == "resolved"
 
 
+@pytest.mark.e2e  # the real `service`
 def test_recheck_against_a_stricter_set_or_version_without_running_again(service):
     c = service.client
     body = partial_limit_set({"name": "audit-recheck", "quantities": TINY})

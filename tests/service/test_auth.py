@@ -256,6 +256,7 @@ def test_openapi_declares_the_bearer_scheme(client):
 # ---- CLI ---------------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # CLI subprocesses
 def test_token_create_prints_a_working_token_last(tmp_path, make_client):
     db = tmp_path / "cli.db"
     r = _cli("token", "create", "--user", "ci-bot", "--role", "engineer", "--name", "ci", db=db)
@@ -301,6 +302,7 @@ def test_token_create_prints_a_working_token_last(tmp_path, make_client):
     assert bad.returncode == 1 and "exceed" in bad.stderr
 
 
+@pytest.mark.e2e  # starts `trackvib serve`
 def test_first_start_creates_admin_and_writes_the_password_file(tmp_path):
     db = tmp_path / "data" / "first.db"
     db.parent.mkdir()
@@ -325,6 +327,7 @@ def test_first_start_creates_admin_and_writes_the_password_file(tmp_path):
         svc.stop()
 
 
+@pytest.mark.slow  # CLI subprocesses
 def test_auth_off_refuses_a_non_loopback_bind(tmp_path):
     r = _cli("serve", "--host", "0.0.0.0", "--port", "1", db=tmp_path / "x.db", TRACKVIB_AUTH="off")
     assert r.returncode == 2
@@ -332,6 +335,7 @@ def test_auth_off_refuses_a_non_loopback_bind(tmp_path):
     assert not (tmp_path / "x.db").exists()  # refused before touching anything
 
 
+@pytest.mark.e2e  # starts `trackvib serve`
 def test_auth_off_serves_everyone_with_a_loud_warning(tmp_path):
     svc = Service(tmp_path / "off.db", workers=0, TRACKVIB_AUTH="off")
     try:

@@ -11,6 +11,8 @@ from sqlalchemy import create_engine, text
 
 from .conftest import QUICK, backend_service, long_scenario, wait_for
 
+pytestmark = pytest.mark.e2e  # a real celery stack (backend_service)
+
 FINAL = ("succeeded", "failed", "cancelled")
 
 

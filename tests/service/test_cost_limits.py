@@ -60,6 +60,7 @@ def test_a_lower_memory_limit_refuses_a_small_job(make_client, monkeypatch):
     assert {d["type"] for d in r.json()["detail"]} == {"memory_limit_exceeded"}
 
 
+@pytest.mark.e2e  # starts `trackvib serve`
 def test_history_response_is_bounded_in_bytes(tmp_path):
     limit_mb = 0.5
     svc = Service(

@@ -8,6 +8,8 @@ from helpers import coverage_repro
 
 from .conftest import QUICK, partial_limit_set
 
+pytestmark = pytest.mark.e2e  # the shared real `service`
+
 REPRO = coverage_repro("CV-")
 # flags everything that is assessed: any assessed section would raise an alert
 STRICT = partial_limit_set(

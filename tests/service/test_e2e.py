@@ -21,6 +21,8 @@ from .conftest import (
     wait_for,
 )
 
+pytestmark = pytest.mark.e2e  # every test runs on a real stack (backend_service)
+
 
 @pytest.fixture(scope="module", params=QUEUE_BACKENDS)
 def service(request, tmp_path_factory):

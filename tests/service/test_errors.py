@@ -130,6 +130,7 @@ def test_unknown_ids_are_404_and_bad_ids_422(client):
     assert c.get("/jobs", params={"limit": 0}).status_code == 422
 
 
+@pytest.mark.e2e  # the real `service`
 def test_result_endpoints_of_unfinished_and_failed_jobs(service):
     c = service.client
     job = service.submit(QUICK)
@@ -253,6 +254,7 @@ def test_presets_serve_the_parameter_choices_the_solver_takes(client):
         assert r.status_code == 422 and name in str(_detail(r)), r.text
 
 
+@pytest.mark.e2e  # the real `service`
 def test_health_of_the_real_pool(service):
     h = service.client.get("/health").json()
     assert h["status"] == "ok" and h["workers_alive"] == 2 and h["database"] == "ok"

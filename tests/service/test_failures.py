@@ -8,7 +8,11 @@ import signal
 import sqlite3
 import time
 
+import pytest
+
 from .conftest import QUICK, Service, long_scenario, wait_for
+
+pytestmark = pytest.mark.e2e  # each test starts its own `trackvib serve`
 
 # Passes validation, fails in the solver: a wheel dropped onto the unloaded track with only two
 # Newton iterations allowed per step cannot converge on the contact equations.

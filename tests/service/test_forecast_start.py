@@ -12,6 +12,8 @@ import pytest
 from .conftest import Service
 from .test_forecasts import RUNS, SOFT, TRACK, TRAFFIC, wait_study
 
+pytestmark = pytest.mark.e2e  # the module's fixture starts a real `trackvib serve`
+
 LINE_ID = "FS-L1"
 SECTIONS: list[dict[str, Any]] = [
     {"id": "S", "label": "stiff", "start_m": 400, "end_m": 550},

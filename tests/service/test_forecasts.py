@@ -17,6 +17,8 @@ from auth_helpers import bearer, make_token
 
 from .conftest import Service
 
+pytestmark = pytest.mark.e2e  # the module's fixture starts a real `trackvib serve`
+
 LINE_ID = "FC-L1"
 # two rail elements per sleeper bay (the preset has four): a quick mesh for a test
 TRACK = {"preset": "zhai-2004", "rail": {"elements_per_bay": 2}}

@@ -24,6 +24,8 @@ from trackvib.service.settings import Settings
 
 from .conftest import QUICK
 
+pytestmark = pytest.mark.e2e  # a real PostgreSQL server (tests/infra.py)
+
 
 @pytest.fixture
 def pg_url(postgres_server) -> str:

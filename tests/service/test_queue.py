@@ -91,6 +91,7 @@ def test_unknown_backend_in_the_environment_stops_start_up(monkeypatch):
         Settings()
 
 
+@pytest.mark.slow  # a CLI subprocess
 def test_serve_with_an_unknown_backend_exits_with_the_reason(tmp_path):
     env = {
         **os.environ,

@@ -13,6 +13,8 @@ import pytest
 
 from .conftest import Service
 
+pytestmark = pytest.mark.e2e  # the module's fixture starts a real `trackvib serve`
+
 LINE_ID = "SG-L1"
 # two rail elements per sleeper bay (the preset has four): a quick mesh for a test
 TRACK = {"preset": "zhai-2004", "rail": {"elements_per_bay": 2}}

@@ -71,6 +71,7 @@ def _health(svc: Service) -> tuple[int, dict]:
 # ---- one instance per database file ---------------------------------------------------------
 
 
+@pytest.mark.e2e  # real serve processes
 def test_second_instance_refuses_and_leaves_the_first_ones_job_alone(fresh_db, tmp_path):
     first = Service(fresh_db, workers=1, TRACKVIB_LEASE_SECONDS="3").start()
     try:
@@ -107,6 +108,7 @@ def test_second_instance_refuses_and_leaves_the_first_ones_job_alone(fresh_db, t
         first.stop()
 
 
+@pytest.mark.e2e  # real serve processes
 def test_the_lock_is_released_when_the_instance_stops(fresh_db):
     svc = Service(fresh_db, workers=0).start()
     svc.stop()
@@ -390,6 +392,7 @@ def test_queue_length_limit(make_client):
     assert c.post("/jobs", json={"scenario": QUICK}).status_code == 202
 
 
+@pytest.mark.slow  # subprocesses
 def test_worker_address_space_limit_stops_a_runaway_allocation():
     """limit_memory (called in every worker process) turns an allocation beyond
     TRACKVIB_MAX_JOB_MEMORY_MB plus headroom into MemoryError; numpy and numba still load."""
@@ -428,6 +431,7 @@ def test_a_job_out_of_memory_fails_with_a_clear_message(queue):
     assert "out of memory" in error and "TRACKVIB_MAX_JOB_MEMORY_MB" in error
 
 
+@pytest.mark.e2e  # real serve processes
 def test_workers_run_under_the_address_space_limit(service):
     """The shared service's workers (default TRACKVIB_MAX_JOB_MEMORY_MB) carry the limit, and
     a normal job still runs under it."""
@@ -460,6 +464,7 @@ def _ppid(proc_dir: Path) -> int:
 # ---- backup ----------------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # subprocesses
 def test_backup_command_makes_a_consistent_copy_with_the_same_rows(make_client, tmp_path):
     c = make_client()
     for label in ("one", "two"):

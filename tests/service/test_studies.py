@@ -11,6 +11,8 @@ import pytest
 
 from .conftest import QUEUE_BACKENDS, QUICK, backend_service, partial_limit_set
 
+pytestmark = pytest.mark.e2e  # the module's stacks are real servers (backend_service)
+
 # the zhai-2004 preset's ballast and subgrade springs (137.75 and 77.5 MN/m) cut to a fifth:
 # a soft formation (assumed figures for a test)
 SOFT_SUBGRADE_LINE = {

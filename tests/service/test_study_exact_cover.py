@@ -14,6 +14,8 @@ import pytest
 from .conftest import QUEUE_BACKENDS, backend_service
 from .test_studies import wait_study
 
+pytestmark = pytest.mark.e2e  # the module's stacks are real servers (backend_service)
+
 LINE_ID = "RI-L1"
 # two rail elements per sleeper bay (the preset has four): half the unknowns, a quicker run
 TRACK = {"preset": "zhai-2004", "rail": {"elements_per_bay": 2}}

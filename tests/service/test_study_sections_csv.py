@@ -10,7 +10,11 @@ import csv
 import io
 import math
 
+import pytest
+
 from helpers import wait_for
+
+pytestmark = pytest.mark.e2e  # the shared real `service`
 
 LINE = {
     "id": "CSV-L",

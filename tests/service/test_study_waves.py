@@ -13,6 +13,8 @@ import pytest
 
 from .conftest import QUEUE_BACKENDS, backend_service
 
+pytestmark = pytest.mark.e2e  # real stacks (backend_service)
+
 CAP = 4  # TRACKVIB_MAX_QUEUED_JOBS in this test
 LINE_ID = "WAVES"
 TRACK = {"preset": "zhai-2004", "rail": {"elements_per_bay": 2}}
