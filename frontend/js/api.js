@@ -187,8 +187,9 @@ export const api = {
   forecastProfiles: (id) => request('GET', `/forecasts/${enc(id)}/profiles`),
   forecasts: (params) => request('GET', `/forecasts${qs(params)}`),
   linePlan: (lineId) => request('GET', `/lines/${enc(lineId)}/plan`),
-  // users and tokens (admin, issue 18); the roles from their one home (GET /roles)
-  roles: () => request('GET', '/roles'),
+  // users and tokens (admin, issue 18); the roles and the role each action needs, from their
+  // one home (GET /auth/roles: service/auth/roles.py and the routes' role checks)
+  authRoles: () => request('GET', '/auth/roles'),
   users: () => request('GET', '/users?limit=500'),
   createUser: (body) => request('POST', '/users', body),
   setUserRole: (name, role) => request('POST', `/users/${enc(name)}/role`, { role }),

@@ -1,8 +1,8 @@
 // Hash router for the single-page dashboard.
 import { api } from './api.js';
 import { el, clear, errorBox } from './ui.js';
-import { token, currentUser, setUser, endSession, can } from './auth.js';
-import { loginHash, parseUser, LOGIN_PATH } from './state/session.js';
+import { token, currentUser, setUser, endSession, can, servedRoles, setServedRoles } from './auth.js';
+import { loginHash, parseRoles, parseUser, LOGIN_PATH } from './state/session.js';
 import * as loginPage from './pages/login.js';
 import * as scenarioPage from './pages/scenario.js';
 import * as jobsPage from './pages/jobs.js';
@@ -97,9 +97,11 @@ async function route() {
 /** True when this tab has a token the service accepts; loads the user once per page load. */
 async function ensureUser() {
   if (!token()) { drawSession(); return false; }
-  if (currentUser()) return true;
   try {
-    const u = parseUser(await api.me());
+    // the roles and the role each action needs: the service's list (GET /auth/roles), once
+    if (!servedRoles()) setServedRoles(parseRoles(await api.authRoles()));
+    if (currentUser()) return true;
+    const u = parseUser(await api.me(), servedRoles());
     if (!u) throw new Error('GET /auth/me did not answer a user');
     setUser(u);
     return true;

@@ -4,6 +4,7 @@
 import * as session from './state/session.js';
 
 let user = null;
+let served = null; // GET /auth/roles, parsed (state/session.js parseRoles)
 
 function storage() {
   try { return window.sessionStorage; } catch { return null; }
@@ -27,6 +28,11 @@ export function startSession(tok, u) {
 
 export function setUser(u) { user = u || null; changed(); }
 
+/** The service's roles and the role each action needs (GET /auth/roles), or null before. */
+export function servedRoles() { return served; }
+
+export function setServedRoles(r) { served = r || null; changed(); }
+
 /** Forget the token and the user (log out, or the service refused the token). */
 export function endSession() {
   session.clearToken(storage() || noStorage);
@@ -34,11 +40,11 @@ export function endSession() {
   changed();
 }
 
-/** May the logged-in user do `action` (a key of ACTION_ROLES in state/session.js)? */
-export function can(action) { return session.can(user, action); }
+/** May the logged-in user do `action` (a key of the actions GET /auth/roles serves)? */
+export function can(action) { return session.can(user, action, served); }
 
 /** A short note for a hidden action: "Submitting needs the engineer role (you are a viewer)." */
 export function needsRoleNote(what, action) {
-  const role = session.ACTION_ROLES[action];
-  return `${what} needs the ${role} role${user ? ` (you are logged in as ${user.name}, ${user.role})` : ''}.`;
+  const role = session.neededRole(action, served);
+  return `${what} needs ${role ? `the ${role} role` : 'a role you do not have'}${user ? ` (you are logged in as ${user.name}, ${user.role})` : ''}.`;
 }

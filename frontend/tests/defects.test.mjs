@@ -1,11 +1,11 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { readFileSync } from 'node:fs';
+import { liveAnswer } from './liveAnswers.mjs';
 import { defectCatalog, defectFields, newDefectRow, rowFromDefect, defectFromRow, CUSTOM } from '../js/state/defects.js';
 
-// JSON schemas as pydantic writes them for solver/scenario.py's defect models (generated with
-// Model.model_json_schema(); the shape GET /api/v1/defect-types serves in "schema").
-const answer = JSON.parse(readFileSync(new URL('./fixtures/defect-types.json', import.meta.url)));
+// The live answer of GET /api/v1/defect-types (liveAnswers.mjs): the JSON schemas pydantic
+// writes for solver/scenario.py's defect models, in "schema".
+const answer = liveAnswer('defect-types');
 const catalog = defectCatalog(answer);
 
 test('the fields come from the schema: names, units, kinds, enums, defaults, required', () => {

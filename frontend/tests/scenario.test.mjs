@@ -1,11 +1,11 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { readFileSync } from 'node:fs';
+import { liveAnswer } from './liveAnswers.mjs';
 import { defaultState, stateFromScenario, buildScenario, durationMode, numberErrors, normLoc, prune } from '../js/state/scenario.js';
 import { overrideChoices, COMMON_OVERRIDES, changedOverrides, labelFor, numericLeaves } from '../js/state/params.js';
 import { defectCatalog } from '../js/state/defects.js';
 
-const defectTypes = defectCatalog(JSON.parse(readFileSync(new URL('./fixtures/defect-types.json', import.meta.url))));
+const defectTypes = defectCatalog(liveAnswer('defect-types'));
 const presets = {
   vehicles: { 'manchester-coach': { parameters: { car_body: { mass_kg: 32000 }, wheelset: { mass_kg: 1375 } } } },
   tracks: { 'zhai-2004': { parameters: { ballast: { stiffness_N_per_m: 2.4e8, damping_Ns_per_m: 5.88e4 }, rail: { beam: 'euler-bernoulli' } } } },

@@ -2,9 +2,14 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import {
-  ROLES, ACTION_ROLES, TOKEN_KEY, roleRank, hasRole, can, forbiddenMessage, readToken, writeToken,
+  parseRoles, neededRole, TOKEN_KEY, roleRank, hasRole, can, forbiddenMessage, readToken, writeToken,
   clearToken, authHeaders, safeNext, loginHash, nextAfterLogin, parseLoginAnswer, parseUser,
 } from '../js/state/session.js';
+import { liveAnswer } from './liveAnswers.mjs';
+
+// the service's roles and the role each action needs, live (GET /api/v1/auth/roles)
+const answer = liveAnswer('auth-roles');
+const served = parseRoles(answer);
 
 /** A Storage (getItem/setItem/removeItem) kept in a Map, like one tab's sessionStorage. */
 function fakeStorage() {
@@ -17,26 +22,39 @@ function fakeStorage() {
   };
 }
 
-test('roles rank viewer < engineer < admin; an unknown role has no rights', () => {
-  assert.deepEqual([...ROLES], ['viewer', 'engineer', 'admin']);
-  assert.ok(roleRank('viewer') < roleRank('engineer') && roleRank('engineer') < roleRank('admin'));
-  assert.equal(roleRank('root'), -1);
-  assert.equal(hasRole({ name: 'x', role: 'root' }, 'viewer'), false);
-  assert.equal(hasRole(null, 'viewer'), false);
-  assert.equal(hasRole({ name: 'a', role: 'admin' }, 'nonsense'), false);
+test('the roles rank in the served order; an unknown role, or none served, has no rights', () => {
+  assert.deepEqual([...served.roles], answer.items);
+  answer.items.forEach((r, i) => assert.equal(roleRank(r, served), i));
+  const [lowest] = served.roles;
+  const highest = served.roles.at(-1);
+  assert.equal(roleRank('root', served), -1);
+  assert.equal(hasRole({ name: 'x', role: 'root' }, lowest, served), false);
+  assert.equal(hasRole(null, lowest, served), false);
+  assert.equal(hasRole({ name: 'a', role: highest }, 'nonsense', served), false);
+  assert.equal(hasRole({ name: 'a', role: highest }, lowest, null), false); // before the answer
 });
 
-test('each write action needs the role of issue 10: submit/cancel engineer, limit edits and deletion admin', () => {
-  const viewer = { name: 'v', role: 'viewer' };
-  const engineer = { name: 'e', role: 'engineer' };
-  const admin = { name: 'a', role: 'admin' };
-  const allowed = (u) => Object.keys(ACTION_ROLES).filter((a) => can(u, a)).sort();
-  assert.deepEqual(allowed(viewer), []);
-  assert.deepEqual(allowed(engineer), ['acknowledge', 'cancel', 'recheck', 'resolve', 'submit', 'validate']);
-  assert.equal(can(engineer, 'viewAudit'), false); // the audit trail is for admins only
-  assert.deepEqual(allowed(admin), Object.keys(ACTION_ROLES).sort());
-  assert.equal(can(admin, 'fly'), false);
-  assert.equal(can(null, 'submit'), false);
+test('each action is allowed from the served role up, and to no one for an unknown action', () => {
+  assert.ok(Object.keys(served.actions).length > 0);
+  for (const [action, needed] of Object.entries(answer.actions)) {
+    assert.equal(neededRole(action, served), needed);
+    for (const role of served.roles) {
+      const may = served.roles.indexOf(role) >= served.roles.indexOf(needed);
+      assert.equal(can({ name: 'u', role }, action, served), may, `${role} ${action}`);
+    }
+    assert.equal(can({ name: 'u', role: served.roles.at(-1) }, action, null), false);
+  }
+  assert.equal(can({ name: 'a', role: served.roles.at(-1) }, 'fly', served), false);
+  assert.equal(neededRole('toString', served), null); // not an inherited property either
+  assert.equal(can(null, Object.keys(served.actions)[0], served), false);
+});
+
+test('an answer of GET /auth/roles that is not one is refused', () => {
+  assert.throws(() => parseRoles(null), /without its roles/);
+  assert.throws(() => parseRoles({ items: [] }), /without its roles/);
+  assert.throws(() => parseRoles({ items: ['a', 'b'] }), /role each action needs/);
+  assert.throws(() => parseRoles({ items: ['a'], actions: { go: 'b' } }), /action go needs an unknown role \(b\)/);
+  assert.deepEqual(parseRoles({ items: ['a', 'b'], actions: { go: 'b' } }), { roles: ['a', 'b'], actions: { go: 'b' } });
 });
 
 test('the token is kept under one key of the storage it is given and cleared on logout', () => {
@@ -80,7 +98,9 @@ test('the login answer must carry a bearer token and a known user', () => {
   assert.deepEqual(ok, { token: 'abc', user: { name: 'ana', role: 'engineer' } });
   assert.throws(() => parseLoginAnswer({ token_type: 'bearer' }), /without a token/);
   assert.throws(() => parseLoginAnswer({ token: 'abc', token_type: 'mac' }), /token type/);
-  assert.equal(parseUser({ name: 'ana', role: 'superuser' }), null);
-  assert.equal(parseUser('ana'), null);
-  assert.deepEqual(parseUser({ name: 'bo', role: 'viewer', extra: 1 }), { name: 'bo', role: 'viewer' });
+  const [lowest] = served.roles;
+  assert.equal(parseUser({ name: 'ana', role: 'superuser' }, served), null); // not a served role
+  assert.equal(parseUser('ana', served), null);
+  assert.equal(parseUser({ name: 'ana' }), null);
+  assert.deepEqual(parseUser({ name: 'bo', role: lowest, extra: 1 }, served), { name: 'bo', role: lowest });
 });

@@ -20,7 +20,7 @@ def test_service_start_refuses_in_a_test_without_the_e2e_marker(tmp_path):
 
 def test_celery_workers_refuse_in_a_test_without_the_e2e_marker(tmp_path):
     group = CeleryWorkers({}, tmp_path, n=2)
-    with pytest.raises(RuntimeError, match="test_celery_workers_refuse.*not marked e2e"):
+    with pytest.raises(RuntimeError, match=r"test_celery_workers_refuse.*not marked e2e"):
         group.start()
     assert group.procs == []
 

@@ -20,7 +20,8 @@ def test_roles_are_served_lowest_first_to_every_role(client, viewer_token):
     for headers in ({}, bearer(viewer_token)):
         r = client.get("/roles", headers=headers)
         assert r.status_code == 200, r.text
-        assert r.json() == {"items": list(ROLES)}
+        assert r.json()["items"] == list(ROLES)
+        assert r.json() == client.get("/auth/roles", headers=headers).json()  # an alias
 
 
 def test_admin_changes_a_role_and_it_is_audited(client, engineer_token):

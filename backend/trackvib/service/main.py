@@ -9,7 +9,7 @@ from importlib import util as importlib_util
 from pathlib import Path
 from typing import Any
 
-from fastapi import FastAPI, Request
+from fastapi import APIRouter, FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
@@ -259,6 +259,7 @@ def create_app(settings: Settings | None = None, queue: JobQueue | None = None) 
     for exc_type in (StorageUnavailableError, DatabaseError, OSError):
         app.add_exception_handler(exc_type, _storage)
 
+    api_routers: list[APIRouter] = []  # for GET /auth/roles
     for module in (
         health,
         auth,
@@ -281,7 +282,10 @@ def create_app(settings: Settings | None = None, queue: JobQueue | None = None) 
         forecasts,
     ):
         app.include_router(module.router, prefix=API_PREFIX, dependencies=API_DEPENDENCIES)
+        api_routers.append(module.router)
     app.include_router(studies.history_router, prefix=API_PREFIX, dependencies=API_DEPENDENCIES)
+    api_routers.append(studies.history_router)
+    app.state.roles_answer = roles.roles_answer(api_routers)  # checks ACTIONS against the routes
     publish_errors(app, BODYLESS_METHODS)
 
     mount_docs(app)

@@ -1,10 +1,11 @@
 // Users and tokens (admin, issue 18): #/users lists the users with their roles and state, adds a
 // user, changes a role, disables and enables a user, lists the tokens (never their secrets) and
-// revokes one. The roles offered are the service's (GET /roles), never retyped here. Every
+// revokes one. The roles offered are the service's (GET /auth/roles), never retyped here. Every
 // change is the service's REST route (/users, /tokens), which audits it.
 import { api, items } from '../api.js';
 import { el, clear, fmtTime, errorBox, loading, toast } from '../ui.js';
 import { can, currentUser, needsRoleNote } from '../auth.js';
+import { parseRoles } from '../state/session.js';
 
 export async function render(main) {
   main.appendChild(el('div.page-head', el('div', el('h1', 'Users and tokens'),
@@ -23,7 +24,7 @@ export async function render(main) {
     let users; let tokens;
     try {
       [users, tokens, roles] = await Promise.all([
-        api.users(), api.tokens(), api.roles().then((r) => items(r)),
+        api.users(), api.tokens(), api.authRoles().then((r) => parseRoles(r).roles),
       ]);
     } catch (err) {
       if (!stopped) clear(box).appendChild(errorBox(err, 'Could not load the users, tokens or roles', load));

@@ -1,45 +1,50 @@
 // The login session (pure): where the API token is kept, what each role may do, and where the
-// login page sends the user back to. The token lives in sessionStorage only (one tab, gone when
+// login page sends the user back to. The roles and the role each action needs are the service's
+// answer of GET /auth/roles (`served`, from parseRoles), never typed here. The token lives in sessionStorage only (one tab, gone when
 // the tab closes); no cookie is ever set, so a request from another site carries no credential.
 // The storage is passed in (window.sessionStorage in the browser, a fake in the node tests).
-
-/** Roles, lowest first (the service's ROLES in service/auth/roles.py). */
-export const ROLES = Object.freeze(['viewer', 'engineer', 'admin']);
-
-/** The lowest role each write action of the dashboard needs (the service enforces the same). */
-export const ACTION_ROLES = Object.freeze({
-  validate: 'engineer', // POST /scenarios/validate (it runs the solver's checks)
-  submit: 'engineer',
-  cancel: 'engineer',
-  acknowledge: 'engineer',
-  resolve: 'engineer',
-  recheck: 'engineer', // POST /jobs/{id}/recheck
-  editLimits: 'admin',
-  deleteJob: 'admin',
-  archiveLine: 'admin', // POST /lines/{id}/archive and /unarchive
-  manageUsers: 'admin',
-  viewAudit: 'admin', // GET /audit
-});
 
 export const TOKEN_KEY = 'trackvib.token';
 export const LOGIN_PATH = '/login';
 const HOME = '#/jobs';
 
-/** Rank of a role (0 = viewer), -1 for an unknown role or none. */
-export function roleRank(role) { return ROLES.indexOf(role); }
+/** The answer of GET /auth/roles checked, as {roles (lowest first), actions: {action: role}};
+ * throws when the answer is not one. */
+export function parseRoles(body) {
+  const roles = body && Array.isArray(body.items) ? body.items : null;
+  if (!roles || !roles.length || !roles.every((r) => typeof r === 'string' && r)) {
+    throw new Error('The service answered GET /auth/roles without its roles.');
+  }
+  const actions = body.actions;
+  if (!actions || typeof actions !== 'object' || Array.isArray(actions)) {
+    throw new Error('The service answered GET /auth/roles without the role each action needs.');
+  }
+  for (const [action, role] of Object.entries(actions)) {
+    if (!roles.includes(role)) throw new Error(`The service says action ${action} needs an unknown role (${role}).`);
+  }
+  return Object.freeze({ roles: Object.freeze([...roles]), actions: Object.freeze({ ...actions }) });
+}
+
+/** Rank of a role among the `served` roles (0 = the lowest), -1 for an unknown role or none. */
+export function roleRank(role, served) { return served ? served.roles.indexOf(role) : -1; }
 
 /** True when `user` ({name, role}) has at least role `needed`. */
-export function hasRole(user, needed) {
+export function hasRole(user, needed, served) {
   if (!user) return false;
-  const have = roleRank(user.role);
-  const need = roleRank(needed);
+  const have = roleRank(user.role, served);
+  const need = roleRank(needed, served);
   return have >= 0 && need >= 0 && have >= need;
 }
 
-/** True when `user` may do `action` (a key of ACTION_ROLES); false for an unknown action. */
-export function can(user, action) {
-  const needed = ACTION_ROLES[action];
-  return needed !== undefined && hasRole(user, needed);
+/** The lowest role `action` needs, or null for an unknown action (or no answer yet). */
+export function neededRole(action, served) {
+  return served && Object.hasOwn(served.actions, action) ? served.actions[action] : null;
+}
+
+/** True when `user` may do `action` (a key of the served actions); false for an unknown one. */
+export function can(user, action, served) {
+  const needed = neededRole(action, served);
+  return needed !== null && hasRole(user, needed, served);
 }
 
 /** The plain message for a 403 answer. */
@@ -104,10 +109,12 @@ export function parseLoginAnswer(body) {
   return { token: body.token, user: parseUser(body.user) };
 }
 
-/** A user as GET /auth/me serves it: {name, role}; null when the answer is not one. */
-export function parseUser(body) {
+/** A user as GET /auth/me serves it: {name, role}; null when the answer is not one, or its role
+ * is not one of the `served` roles (when they are given: the login answer comes before them). */
+export function parseUser(body, served) {
   if (!body || typeof body !== 'object') return null;
   const name = typeof body.name === 'string' ? body.name : (typeof body.username === 'string' ? body.username : null);
-  if (!name || roleRank(body.role) < 0) return null;
+  if (!name || typeof body.role !== 'string' || !body.role) return null;
+  if (served && roleRank(body.role, served) < 0) return null;
   return { name, role: body.role };
 }

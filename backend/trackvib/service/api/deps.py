@@ -105,6 +105,7 @@ def require_role(role: str):
         return principal
 
     check.__name__ = f"require_{role}"
+    check.role = role  # read by GET /auth/roles (api/routes/roles.py)
     return check
 
 

@@ -45,8 +45,24 @@ class RoleIn(BaseModel):
     role: Role = Field(description="One of GET /roles")
 
 
+class OperationRoleOut(BaseModel):
+    method: str = Field(description="HTTP method")
+    path: str = Field(description="Path under /api/v1, with its {parameters}")
+    role: str | None = Field(
+        description="The lowest role allowed; null: no role is checked (a public route, or "
+        "one that checks its own key)"
+    )
+
+
 class RolesOut(BaseModel):
     items: list[str] = Field(description="The roles, lowest first; each can do all before it")
+    actions: dict[str, str] = Field(
+        description="Each dashboard action (service/auth/roles.py ACTIONS) and the lowest role "
+        "it needs, read from the role checks of the routes it calls"
+    )
+    operations: list[OperationRoleOut] = Field(
+        description="Every API operation and the lowest role its route checks"
+    )
 
 
 class UserOut(BaseModel):
