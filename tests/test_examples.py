@@ -8,23 +8,18 @@ from pathlib import Path
 import pytest
 
 from trackvib import simulate
+from trackvib.solver import defects as registry
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.json"))
-DEFECT_TYPES = {
-    "rail_dip",
-    "wheel_flat",
-    "corrugation",
-    "voided_sleeper",
-    "soft_spot",
-    "stiffness_transition",
-}
 
 
 def test_one_example_per_defect_type():
+    """The examples use exactly the registry's defect types: each type has one, none is unknown
+    (the types come from solver/defects, the one list the API also serves)."""
     seen = set()
     for path in EXAMPLES:
         seen |= {d["type"] for d in json.loads(path.read_text()).get("defects", [])}
-    assert seen >= DEFECT_TYPES
+    assert seen == set(registry.BY_TYPE)
 
 
 # the examples that take several seconds each: the fast loop (`make test-fast`) skips them
