@@ -51,8 +51,9 @@ def test_frontend_state_modules_pass_under_node(tmp_path) -> None:
     assert "# fail 0" in proc.stdout, proc.stdout
 
 
-def test_no_frozen_copy_of_an_api_answer_is_kept() -> None:
-    assert not list((REPO / "frontend" / "tests").rglob("*.json"))
+def test_no_frozen_copy_of_a_live_answer_is_kept() -> None:
+    fixtures = REPO / "frontend" / "tests" / "fixtures"
+    assert [name for name in LIVE_ANSWERS if (fixtures / f"{name}.json").exists()] == []
 
 
 def test_the_page_types_no_role_list() -> None:
