@@ -23,7 +23,14 @@ def test_one_example_per_defect_type():
 
 
 # the examples that take several seconds each: the fast loop (`make test-fast`) skips them
-SLOW_EXAMPLES = {"accelerating-from-rest", "random-irregularity", "measured-profile"}
+SLOW_EXAMPLES = {
+    "accelerating-from-rest",
+    "random-irregularity",
+    "measured-profile",
+    "corrugation",
+    "rail-dip",
+    "coach-120kmh",
+}
 
 
 @pytest.mark.parametrize(

@@ -302,6 +302,7 @@ def test_run_job_lost_mid_run_stores_nothing(factory):
 # ---- run_job with the real solver -------------------------------------------------------
 
 
+@pytest.mark.slow  # a real solver run (115 s on the loaded box)
 def test_run_job_stores_result_checks_and_one_alert_per_flagged_check(factory):
     # the load covers 10 to about 14 m in 0.3 s: S1 is assessed, S2 is not
     scenario = {

@@ -208,6 +208,7 @@ def hundred_km() -> tuple[bytes, np.ndarray, np.ndarray]:
     return content, x, y
 
 
+@pytest.mark.slow  # a 100 km recording, twice (75 s on the loaded box)
 def test_a_100_km_recording_uploads_plain_and_gzipped(client, hundred_km):
     content, x, y = hundred_km
     r = client.post(
