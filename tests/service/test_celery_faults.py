@@ -11,6 +11,8 @@ from sqlalchemy import create_engine, text
 
 from .conftest import QUICK, backend_service, long_scenario, wait_for
 
+pytestmark = pytest.mark.e2e  # a real celery stack (backend_service)
+
 FINAL = ("succeeded", "failed", "cancelled")
 # Deadlines for awaited events (nothing asserts a duration): on a loaded 2-core box a pool
 # process's start (the solver warm-up) was seen to take 19 s, and a quick job many seconds.
