@@ -11,6 +11,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -23,6 +25,7 @@ def _cli_block() -> list[list[str]]:
     return [shlex.split(line, comments=True) for line in m.group(1).splitlines() if line.strip()]
 
 
+@pytest.mark.slow  # CLI subprocesses
 def test_the_readme_cli_block_runs_as_written(tmp_path):
     commands = _cli_block()
     assert [c[:2] for c in commands] == [

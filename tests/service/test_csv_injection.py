@@ -11,6 +11,8 @@ import csv
 import io
 import json
 
+import pytest
+
 from helpers import wait_for
 
 from .conftest import QUICK, REPO
@@ -61,6 +63,7 @@ def test_the_section_table_escapes_text_and_keeps_numbers():
     assert all(r[n] == "-1.5" for r in rows for n in names)
 
 
+@pytest.mark.e2e  # the session server
 def test_job_exports_escape_the_section_ids(service):
     c = service.client
     job = service.submit({**QUICK, "sections": ODD_SECTIONS}, label="=label")
@@ -82,6 +85,7 @@ def test_job_exports_escape_the_section_ids(service):
     assert "'" not in r.text
 
 
+@pytest.mark.e2e  # the session server
 def test_study_sections_csv_escapes_ids_and_labels(service):
     c = service.client
     line = {"id": "CSV-INJ", "name": "odd ids", "track": "zhai-2004", "sections": ODD_SECTIONS}

@@ -22,6 +22,8 @@ import pytest
 
 from .conftest import REPO
 
+pytestmark = pytest.mark.e2e  # the session server
+
 DOCS = ("README.md", "docs/service.md")
 LEVELS = ("alert", "intervention", "immediate_action")  # lowest first, as the docs name them
 RUN_IN_M, RUN_OUT_M = 10.0, 5.0  # README "How long a track": the load starts 10 m in, ends 5 m on
