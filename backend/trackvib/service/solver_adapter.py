@@ -290,8 +290,9 @@ def validate_track(value: Any) -> Any:
 def sleeper_spacing_m(track: Any, overrides: dict[str, Any]) -> float | None:
     """The sleeper spacing (one sleeper bay), m, of a checked line track (a preset name or a
     TrackSpec dict) with a section's checked overrides; None when neither gives one."""
-    from trackvib.solver.scenario import TrackOverrides, TrackSpec, merge_overrides
-    from trackvib.solver.scenario import preset_track_dict as merged
+    from trackvib.solver.merge import merge_overrides
+    from trackvib.solver.merge import preset_track_dict as merged
+    from trackvib.solver.scenario import TrackOverrides, TrackSpec
 
     spec = TrackSpec.model_validate({"preset": track} if isinstance(track, str) else track)
     d = merge_overrides(merged(spec), TrackOverrides.model_validate(overrides))

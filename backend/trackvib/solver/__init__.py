@@ -3,9 +3,10 @@
 from .cost import CostEstimate, estimate_cost
 from .errors import ScenarioError, SolverError
 from .presets import list_presets
-from .resolve import Resolved, check_scenario
+from .resolve import Resolved
 from .scenario import Scenario, load_scenario, parse_scenario, scenario_to_dict
 from .simulate import SimulationResult, flatten_histories, simulate
+from .stages import check_scenario
 
 __all__ = [
     "CostEstimate",

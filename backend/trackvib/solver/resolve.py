@@ -1,5 +1,12 @@
-"""From a validated Scenario to complete, checked model inputs (presets merged, geometry
-derived, sections placed, time step and travel checked). Errors name the field and reason."""
+"""Stages 3 and 4 of resolving a scenario (parse -> merge presets -> **validate** ->
+**resolve**), each a function of the previous stage's output:
+
+- ``validate(Merged) -> Validated``: the merged track, sections and cars complete and checked
+  (track properties derived, fields without effect refused, sections sorted, vehicle built);
+- ``resolve_model(Validated) -> Resolved``: the run placed (time step, the model's origin and
+  length, start, duration, sections on the track) and the irregularity and defects checked.
+
+``resolve(Scenario)`` is both after ``merge.merge_presets``. Errors name the field and reason."""
 
 from __future__ import annotations
 
@@ -14,20 +21,17 @@ from . import defects as defect_registry
 from . import irregularity as irr
 from .contact import hertz_constant, linearised_stiffness
 from .errors import ErrorList
+from .merge import DERIVED_FROM, Merged, MergedTrack, TrackLevel, merge_presets, merge_track
 from .scenario import (
-    DERIVED_FROM,
-    CarSpec,
     ConsistSpec,
     MeasuredIrregularity,
     MovingLoadSpec,
     Scenario,
+    SectionSpec,
     SingleWheelSpec,
     TrackOverrides,
     TrackSpec,
-    merge_overrides,
-    parse_scenario,
-    preset_track_dict,
-    preset_vehicle_dict,
+    VehicleSpec,
 )
 from .track import Region, TrackProperties, sleeper_positions
 from .vehicle import (
@@ -119,6 +123,22 @@ class Resolved:
         return x_lead[:, None] - self.vehicle.wheel_offset_m[None, :]
 
 
+@dataclass(frozen=True)
+class Validated:
+    """Stage 3's output: a scenario whose track, sections and vehicle are complete and checked.
+    ``sections``: (index in the scenario, section) sorted by start_m; ``section_regions``: the
+    track region of each section (in that order); ``warnings`` so far."""
+
+    scenario: Scenario
+    vehicle: VehicleModel
+    base: TrackProperties
+    sections: tuple[tuple[int, SectionSpec], ...]
+    section_regions: tuple[Region, ...]
+    warnings: tuple[str, ...]
+
+
+# --------------------------------------------------------------------------- stage 3: validate
+
 _TRACK_REQUIRED = {
     "rail": [
         "E_Pa",
@@ -135,21 +155,26 @@ _TRACK_REQUIRED = {
 }
 
 
-def track_properties(d: dict, loc: list, errors: ErrorList) -> TrackProperties | None:
-    """Complete TrackProperties from a merged track dict, deriving eq. 17, 18 and 21 values."""
+def _has_required_track_fields(d: dict, loc: list, errors: ErrorList) -> bool:
+    """Whether the merged track dict gives every figure that has no derivation (each missing
+    one is refused)."""
     n0 = len(errors.items)
     for group, names in _TRACK_REQUIRED.items():
         for name in names:
             if d.get(group, {}).get(name) is None:
                 errors.add([*loc, group, name], "required (not given and no preset supplies it)")
-    rail, pad, sl = d.get("rail", {}), d.get("pad", {}), d.get("sleeper", {})
-    bal, sub = d.get("ballast", {}), d.get("subgrade", {})
+    rail = d.get("rail", {})
     if rail.get("beam") == "timoshenko":
         for name in TIMOSHENKO_ONLY:
             if rail.get(name) is None:
                 errors.add([*loc, "rail", name], "required for a Timoshenko beam")
-    if len(errors.items) > n0:
-        return None
+    return len(errors.items) == n0
+
+
+def _support(d: dict, loc: list, errors: ErrorList) -> tuple[float, float, float | None] | None:
+    """(ballast mass kg, ballast stiffness N/m, subgrade stiffness N/m or None) of a merged
+    track dict with its required fields, given or derived (eq. 17, 18, 21); None if refused."""
+    sl, bal, sub = d["sleeper"], d["ballast"], d.get("subgrade", {})
     tan_a = math.tan(math.radians(bal["stress_angle_deg"]))
     h, le, lb = bal["depth_m"], sl["effective_length_m"], sl["width_m"]
     mass = bal.get("mass_kg")
@@ -196,6 +221,20 @@ def track_properties(d: dict, loc: list, errors: ErrorList) -> TrackProperties |
     if not rigid and sub.get("damping_Ns_per_m") is None:
         errors.add([*loc, "subgrade", "damping_Ns_per_m"], "required")
         return None
+    return mass, kb, ksg
+
+
+def track_properties(d: dict, loc: list, errors: ErrorList) -> TrackProperties | None:
+    """Complete TrackProperties from a merged track dict, deriving eq. 17, 18 and 21 values."""
+    if not _has_required_track_fields(d, loc, errors):
+        return None
+    support = _support(d, loc, errors)
+    if support is None:
+        return None
+    mass, kb, ksg = support
+    rail, pad, sl = d["rail"], d["pad"], d["sleeper"]
+    bal, sub = d["ballast"], d.get("subgrade", {})
+    le, lb = sl["effective_length_m"], sl["width_m"]
     f1, f2 = rail["damping_frequencies_Hz"]
     return TrackProperties(
         E_Pa=rail["E_Pa"],
@@ -219,16 +258,17 @@ def track_properties(d: dict, loc: list, errors: ErrorList) -> TrackProperties |
         ballast_damping_Ns_per_m=bal["damping_Ns_per_m"],
         ballast_shear_stiffness_N_per_m=bal.get("shear_stiffness_N_per_m") or 0.0,
         ballast_shear_damping_Ns_per_m=bal.get("shear_damping_Ns_per_m") or 0.0,
-        ballast_depth_m=h,
+        ballast_depth_m=bal["depth_m"],
         ballast_stress_angle_deg=bal["stress_angle_deg"],
         subgrade_stiffness_N_per_m=ksg or 0.0,
         subgrade_damping_Ns_per_m=sub.get("damping_Ns_per_m") or 0.0,
-        rigid_subgrade=rigid,
+        rigid_subgrade=bool(sub.get("rigid")),
     )
 
 
 # Rail figures only a Timoshenko beam uses (shear stiffness k G A, rotary inertia m I / A).
 TIMOSHENKO_ONLY = ("shear_modulus_Pa", "shear_coefficient", "area_m2")
+
 # What a rigid subgrade leaves out: the ballast block is fixed (no mass, no shear coupling
 # between blocks) and there is no subgrade spring or damper. A value other than 0 for one of
 # these cannot take effect.
@@ -241,6 +281,7 @@ FIXED_BY_RIGID_SUBGRADE = (
     ("subgrade", "damping_Ns_per_m"),
     ("subgrade", "modulus_Pa_per_m"),
 )
+
 _EQUATION = {"density_kg_per_m3": "17", "elastic_modulus_Pa": "18", "modulus_Pa_per_m": "21"}
 
 
@@ -309,31 +350,27 @@ def _report_without_effect(
             warnings.append(f"{'.'.join(str(p) for p in [*loc, *path])} {why}")
 
 
-def base_track(
-    spec: TrackSpec, errors: ErrorList, warnings: list
-) -> tuple[dict, TrackProperties | None]:
-    """The scenario's track: its merged dict and properties; every given field that cannot
-    take effect refused (on a preset) or warned about (a track given in full)."""
-    d = preset_track_dict(spec)
-    given = spec.model_dump(exclude_none=True)
-    given.pop("preset", None)
-    _report_without_effect(d, given, ["track"], spec.preset is not None, errors, warnings)
-    return d, track_properties(d, ["track"], errors)
+def base_track(track: MergedTrack, errors: ErrorList, warnings: list) -> TrackProperties | None:
+    """The scenario's track properties; every given field that cannot take effect refused (on a
+    preset) or warned about (a track given in full)."""
+    level = track.track
+    _report_without_effect(
+        level.merged, level.given, ["track"], track.from_preset, errors, warnings
+    )
+    return track_properties(level.merged, ["track"], errors)
 
 
 def section_track(
-    track_dict: dict,
+    level: TrackLevel,
     base: TrackProperties,
-    over: TrackOverrides,
     loc: list,
     errors: ErrorList,
     warnings: list,
 ) -> TrackProperties | None:
     """A section's properties: its overrides on the track; an override that cannot take
     effect is refused, and so is a subgrade rigid on some sections only."""
-    merged = merge_overrides(track_dict, over)
-    _report_without_effect(merged, over.model_dump(exclude_none=True), loc, True, errors, warnings)
-    props = track_properties(merged, loc, errors)
+    _report_without_effect(level.merged, level.given, loc, True, errors, warnings)
+    props = track_properties(level.merged, loc, errors)
     if props is not None and props.rigid_subgrade != base.rigid_subgrade:
         errors.add(
             [*loc, "subgrade", "rigid"],
@@ -363,10 +400,11 @@ def check_track(track, section_tracks=()) -> tuple[str, ...]:
                     ["sections", i, "track", *e["loc"]], e["msg"].removeprefix("Value error, ")
                 )
     errors.raise_if_any()
-    track_dict, base = base_track(spec, errors, warnings)
+    merged = merge_track(spec, overs)
+    base = base_track(merged, errors, warnings)
     if base is not None:
-        for i, over in enumerate(overs):
-            section_track(track_dict, base, over, ["sections", i, "track"], errors, warnings)
+        for i, level in enumerate(merged.sections):
+            section_track(level, base, ["sections", i, "track"], errors, warnings)
     errors.raise_if_any()
     return tuple(warnings)
 
@@ -396,8 +434,8 @@ def _contact_constant(d: dict, loc: list, errors: ErrorList) -> tuple[float, flo
     return hertz_constant(radius, d.get("tread") or "conical"), float(radius)
 
 
-def car_parameters(spec: CarSpec, loc: list, errors: ErrorList) -> CarParameters | None:
-    d = preset_vehicle_dict(spec)
+def car_parameters(d: dict, loc: list, errors: ErrorList) -> CarParameters | None:
+    """A car's parameters from its merged dict (``merge.preset_vehicle_dict``), checked."""
     n0 = len(errors.items)
     for path in _CAR_REQUIRED:
         node = d
@@ -433,7 +471,11 @@ def car_parameters(spec: CarSpec, loc: list, errors: ErrorList) -> CarParameters
     )
 
 
-def vehicle_model(spec, errors: ErrorList) -> VehicleModel | None:
+def vehicle_model(
+    spec: VehicleSpec, cars: tuple[dict, ...], errors: ErrorList
+) -> VehicleModel | None:
+    """The vehicle model of a vehicle spec; ``cars``: its cars merged onto their presets
+    (``merge.merge_cars``), used for a car or a consist."""
     loc = ["vehicle"]
     if isinstance(spec, MovingLoadSpec):
         offsets = spec.offsets_m or [0.0] * len(spec.loads_kN)
@@ -450,18 +492,72 @@ def vehicle_model(spec, errors: ErrorList) -> VehicleModel | None:
         if errors.items:
             return None
         return build_single_wheel(spec.mass_kg, spec.static_load_kN * 1e3, C_H, radius)
-    if isinstance(spec, CarSpec):
-        car = car_parameters(spec, loc, errors)
-        return None if car is None else build_consist([car])
     if isinstance(spec, ConsistSpec):
-        cars = []
-        for i, c in enumerate(spec.cars):
-            c = CarSpec(preset=c) if isinstance(c, str) else c
-            cars.append(car_parameters(c, [*loc, "cars", i], errors))
-        if any(c is None for c in cars):
+        params = [car_parameters(d, [*loc, "cars", i], errors) for i, d in enumerate(cars)]
+        if any(c is None for c in params):
             return None
-        return build_consist(cars, spec.gap_m)
+        return build_consist(params, spec.gap_m)
+    if cars:  # a car
+        car = car_parameters(cars[0], loc, errors)
+        return None if car is None else build_consist([car])
     raise AssertionError(f"unhandled vehicle spec {type(spec)}")
+
+
+def _sections_and_regions(
+    s: Scenario, track: MergedTrack, base, errors: ErrorList, warnings: list
+) -> tuple[list[tuple[int, SectionSpec]], list[Region]]:
+    """Sections sorted by chainage with their own track regions (no bounds checks yet)."""
+    sections, regions = [], []
+    seen = set()
+    for idx, sec in sorted(enumerate(s.sections), key=lambda p: p[1].start_m):
+        loc = ["sections", idx]
+        if sec.assess:  # ids name reported sections; property-only pieces may share one
+            if sec.id in seen:
+                errors.add([*loc, "id"], f"duplicate section id {sec.id!r}")
+            seen.add(sec.id)
+        if sections and sec.start_m < sections[-1][1].end_m - 1e-9:
+            errors.add(
+                [*loc, "start_m"],
+                f"overlaps section {sections[-1][1].id!r} (ends at {sections[-1][1].end_m} m)",
+            )
+        sections.append((idx, sec))
+        if base:
+            level = track.sections[idx]
+            props = section_track(level, base, [*loc, "track"], errors, warnings)
+            if props is not None:
+                regions.append(Region(sec.start_m, sec.end_m, props))
+    return sections, regions
+
+
+def _check_speed(s: Scenario, errors: ErrorList) -> None:
+    """One of speed_kmh or speed_profile (raise at once), and a duration where one is needed."""
+    if (s.speed_kmh is None) == (s.speed_profile is None):
+        errors.add(["speed_kmh"], "give exactly one of speed_kmh or speed_profile")
+        errors.raise_if_any()
+    constant_speed = s.speed_profile is None and s.speed_kmh > 0
+    if s.duration_s is None and not constant_speed:
+        errors.add(
+            ["duration_s"],
+            "required with a speed profile or at zero speed (it may be omitted only at a "
+            "constant speed_kmh above 0, to run until the train has crossed every section)",
+        )
+
+
+def validate(m: Merged) -> Validated:
+    """Stage 3: check the merged scenario's speed, track, sections and vehicle, and derive the
+    track properties and the vehicle model; raise ScenarioError with every problem found."""
+    s = m.scenario
+    errors = ErrorList()
+    _check_speed(s, errors)
+    warnings: list[str] = []
+    base = base_track(m.track, errors, warnings)
+    sec_specs, sec_regions = _sections_and_regions(s, m.track, base, errors, warnings)
+    vehicle = vehicle_model(s.vehicle, m.cars, errors)
+    errors.raise_if_any()
+    return Validated(s, vehicle, base, tuple(sec_specs), tuple(sec_regions), tuple(warnings))
+
+
+# --------------------------------------------------------------------------- stage 4: resolve
 
 
 def plain_floor(x: float) -> float:
@@ -593,29 +689,6 @@ def _travel_m(s: Scenario, duration_s: float) -> float:
     return float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(knots)))
 
 
-def _sections_and_regions(s: Scenario, track_dict, base, errors: ErrorList, warnings: list):
-    """Sections sorted by chainage with their own track regions (no bounds checks yet)."""
-    sections, regions = [], []
-    seen = set()
-    for idx, sec in sorted(enumerate(s.sections), key=lambda p: p[1].start_m):
-        loc = ["sections", idx]
-        if sec.assess:  # ids name reported sections; property-only pieces may share one
-            if sec.id in seen:
-                errors.add([*loc, "id"], f"duplicate section id {sec.id!r}")
-            seen.add(sec.id)
-        if sections and sec.start_m < sections[-1][1].end_m - 1e-9:
-            errors.add(
-                [*loc, "start_m"],
-                f"overlaps section {sections[-1][1].id!r} (ends at {sections[-1][1].end_m} m)",
-            )
-        sections.append((idx, sec))
-        if base:
-            props = section_track(track_dict, base, sec.track, [*loc, "track"], errors, warnings)
-            if props is not None:
-                regions.append(Region(sec.start_m, sec.end_m, props))
-    return sections, regions
-
-
 def implicit_section(
     x0: float, x1: float, start_m: float, extent_m: float, travel_m: float
 ) -> SectionInfo:
@@ -628,41 +701,23 @@ def implicit_section(
     return SectionInfo("track", "whole track", x0, x1)
 
 
-def resolve(s: Scenario) -> Resolved:
-    """Check a scenario in depth and resolve it into model inputs; raise ScenarioError.
+@dataclass(frozen=True)
+class _Run:
+    """Where and how long the run is: the model's origin ``x0`` and ``length_m``, the leading
+    wheel's start ``start_m`` and ``travel_m`` (m), ``duration_s``, ``n_steps`` of
+    ``time_step_s``."""
 
-    ``Resolved.scenario`` is the scenario with every automatic value filled in: the model's
-    origin ``track_start_m`` and ``track_length_m``, ``duration_s``, ``time_step_s``,
-    ``start_position_m`` and ``monitored_points_m``. Every position, in the scenario and in the
-    model, is a chainage; the rail runs from ``track_start_m`` to ``track_start_m +
-    track_length_m``.
-    """
-    errors = ErrorList()
-    if (s.speed_kmh is None) == (s.speed_profile is None):
-        errors.add(["speed_kmh"], "give exactly one of speed_kmh or speed_profile")
-        errors.raise_if_any()
-    constant_speed = s.speed_profile is None and s.speed_kmh > 0
-    if s.duration_s is None and not constant_speed:
-        errors.add(
-            ["duration_s"],
-            "required with a speed profile or at zero speed (it may be omitted only at a "
-            "constant speed_kmh above 0, to run until the train has crossed every section)",
-        )
-    warnings: list[str] = []
-    track_dict, base = base_track(s.track, errors, warnings)
-    sec_specs, sec_regions = _sections_and_regions(s, track_dict, base, errors, warnings)
-    vehicle = vehicle_model(s.vehicle, errors)
-    errors.raise_if_any()
-    extent = vehicle.wheel_extent_m
+    x0: float
+    length_m: float
+    start_m: float
+    duration_s: float
+    travel_m: float
+    n_steps: int
+    time_step_s: float
 
-    # The time step (it depends on the speed, the vehicle and the track, not on the geometry).
-    all_regions = [Region(-math.inf, math.inf, base), *sec_regions]
-    dt = _choose_time_step(s, time_step_limits(s, vehicle, all_regions), errors, warnings)
 
-    # The model's origin and extent, the start position and the duration.
-    # Only the assessed sections drive the automatic extent, start and duration.
-    lo = min((sec.start_m for _, sec in sec_specs if sec.assess), default=None)
-    hi = max((sec.end_m for _, sec in sec_specs if sec.assess), default=None)
+def _origin(s: Scenario, lo: float | None, extent: float) -> tuple[float | None, float]:
+    """The track length (None: to be chosen from the run) and the model's origin x0, m."""
     L = s.track_length_m
     if L is None and lo is None:
         L = DEFAULT_TRACK_LENGTH_M
@@ -673,81 +728,126 @@ def resolve(s: Scenario) -> Resolved:
     else:
         lead0 = s.start_position_m if s.start_position_m is not None else lo - RUN_IN_M
         x0 = float(math.floor(min(lo, lead0 - extent - END_MARGIN_M)))
-    duration = s.duration_s
-    travel = None if duration is None else _travel_m(s, duration)
+    return L, x0
+
+
+def _start_position(
+    s: Scenario, x0: float, L: float | None, extent: float, travel: float | None, errors
+) -> float:
+    """The leading wheel's start, m: given, or END_MARGIN_M of rail behind the last wheel (less
+    when the run fits on the given track only so)."""
     if s.start_position_m is not None:
-        start = s.start_position_m
-    elif L is None or travel is None:
-        start = x0 + extent + END_MARGIN_M
+        return s.start_position_m
+    if L is None or travel is None:
+        return x0 + extent + END_MARGIN_M
+    margin = min(END_MARGIN_M, (L - extent - travel) / 2)
+    if margin < 0:
+        errors.add(
+            ["duration_s"],
+            f"the vehicle ({extent:.2f} m of wheels) travels "
+            f"{travel:.2f} m and does not fit on the {L} m track",
+        )
+    return x0 + extent + margin
+
+
+def _auto_duration(
+    s: Scenario,
+    x0: float,
+    L: float | None,
+    hi: float | None,
+    start: float,
+    extent: float,
+    dt: float,
+    errors: ErrorList,
+) -> tuple[int, float, float]:
+    """(n_steps, duration_s, travel_m) of a run at constant speed lasting until the last wheel
+    is RUN_OUT_M past the last section (or the leading wheel END_MARGIN_M from the track end)."""
+    v = s.speed_kmh / 3.6
+    if hi is not None:
+        goal = hi + RUN_OUT_M - (start - extent)  # the last wheel RUN_OUT_M past the end
+        why = f"the last wheel passes {hi + RUN_OUT_M:g} m ({RUN_OUT_M:g} m past the last section)"
     else:
-        margin = min(END_MARGIN_M, (L - extent - travel) / 2)
-        start = x0 + extent + margin
-        if margin < 0:
-            errors.add(
-                ["duration_s"],
-                f"the vehicle ({extent:.2f} m of wheels) travels "
-                f"{travel:.2f} m and does not fit on the {L} m track",
-            )
-    if duration is None:
-        v = s.speed_kmh / 3.6
-        if hi is not None:
-            goal = hi + RUN_OUT_M - (start - extent)  # the last wheel RUN_OUT_M past the end
-            why = (
-                f"the last wheel passes {hi + RUN_OUT_M:g} m "
-                f"({RUN_OUT_M:g} m past the last section)"
-            )
-        else:
-            goal = x0 + L - END_MARGIN_M - start  # the leading wheel END_MARGIN_M from the end
-            why = f"the leading wheel is {END_MARGIN_M:g} m from the track end"
-        if goal <= 0:
-            errors.add(
-                ["duration_s"],
-                f"cannot be chosen: the run would stop as soon as it starts ({why}); "
-                "give duration_s",
-            )
-            errors.raise_if_any()
-        n_steps = math.ceil(goal / (v * dt) * (1 - 1e-12))
-        duration = n_steps * dt
-        travel = v * duration
-        if duration > MAX_DURATION_S:
-            errors.add(
-                ["duration_s"],
-                f"running until {why} takes {duration:.1f} s, more than the "
-                f"{MAX_DURATION_S:g} s one run may last: give duration_s or fewer sections",
-            )
-        if L is not None and start + travel > x0 + L + 1e-9:
-            errors.add(
-                ["duration_s"],
-                f"running until {why} takes the leading wheel to {start + travel:.2f} m, beyond "
-                f"the track end ({x0 + L:g} m): give duration_s, a longer track_length_m, "
-                "or omit track_length_m",
-            )
-    elif s.time_step_s is None:
+        goal = x0 + L - END_MARGIN_M - start  # the leading wheel END_MARGIN_M from the end
+        why = f"the leading wheel is {END_MARGIN_M:g} m from the track end"
+    if goal <= 0:
+        errors.add(
+            ["duration_s"],
+            f"cannot be chosen: the run would stop as soon as it starts ({why}); give duration_s",
+        )
+        errors.raise_if_any()
+    n_steps = math.ceil(goal / (v * dt) * (1 - 1e-12))
+    duration = n_steps * dt
+    travel = v * duration
+    if duration > MAX_DURATION_S:
+        errors.add(
+            ["duration_s"],
+            f"running until {why} takes {duration:.1f} s, more than the "
+            f"{MAX_DURATION_S:g} s one run may last: give duration_s or fewer sections",
+        )
+    if L is not None and start + travel > x0 + L + 1e-9:
+        errors.add(
+            ["duration_s"],
+            f"running until {why} takes the leading wheel to {start + travel:.2f} m, beyond "
+            f"the track end ({x0 + L:g} m): give duration_s, a longer track_length_m, "
+            "or omit track_length_m",
+        )
+    return n_steps, duration, travel
+
+
+def _steps(s: Scenario, duration: float, dt: float) -> tuple[int, float]:
+    """(n_steps, time_step_s) of a given duration: the automatic step shortened to divide it,
+    or the given step adjusted to the nearest whole number of steps."""
+    if s.time_step_s is None:
         n_steps = max(1, math.ceil(duration / dt * (1 - 1e-9)))
-        dt = duration / n_steps
     else:
         n_steps = max(1, round(duration / dt))
-        dt = duration / n_steps
+    return n_steps, duration / n_steps
+
+
+def _auto_length(hi: float | None, x0: float, end_of_run: float, errors: ErrorList) -> float:
+    """The track length the sections and the run need (with END_MARGIN_M ahead), m."""
+    end = max(hi, end_of_run + END_MARGIN_M)
+    L = float(math.ceil(end - x0))
+    if L > 5000.0:
+        errors.add(
+            ["track_length_m"],
+            f"the sections, the run and the end margins need {L:g} m of track, more than "
+            "the 5000 m one model may have",
+        )
+    return L
+
+
+def _run(v: Validated, dt: float, errors: ErrorList) -> _Run:
+    """The model's origin and extent, the start position and the duration. Only the assessed
+    sections drive the automatic extent, start and duration."""
+    s, extent = v.scenario, v.vehicle.wheel_extent_m
+    lo = min((sec.start_m for _, sec in v.sections if sec.assess), default=None)
+    hi = max((sec.end_m for _, sec in v.sections if sec.assess), default=None)
+    L, x0 = _origin(s, lo, extent)
+    duration = s.duration_s
+    travel = None if duration is None else _travel_m(s, duration)
+    start = _start_position(s, x0, L, extent, travel, errors)
+    if duration is None:
+        n_steps, duration, travel = _auto_duration(s, x0, L, hi, start, extent, dt, errors)
+    else:
+        n_steps, dt = _steps(s, duration, dt)
     if L is None:
-        end = max(hi, start + travel + END_MARGIN_M)
-        L = float(math.ceil(end - x0))
-        if L > 5000.0:
-            errors.add(
-                ["track_length_m"],
-                f"the sections, the run and the end margins need {L:g} m of track, more than "
-                "the 5000 m one model may have",
-            )
+        L = _auto_length(hi, x0, start + travel, errors)
     if n_steps > MAX_STEPS:
         errors.add(
             ["time_step_s"],
             f"{n_steps:,} time steps ({duration:g} s at {dt:g} s) is "
             f"more than the {MAX_STEPS:,} one run may take",
         )
-    x1 = x0 + L
+    return _Run(x0, L, start, duration, travel, n_steps, dt)
 
-    # Sections and positions inside the track.
+
+def _place_sections(v: Validated, run: _Run, errors: ErrorList) -> list[SectionInfo]:
+    """The assessed sections, each checked to lie on the track (or the implicit one)."""
+    x0, L = run.x0, run.length_m
+    x1 = x0 + L
     sections = []
-    for idx, sec in sec_specs:
+    for idx, sec in v.sections:
         loc = ["sections", idx]
         if sec.start_m < x0 - 1e-9:
             errors.add([*loc, "start_m"], f"{sec.start_m} m is before the track start ({x0:g} m)")
@@ -760,8 +860,15 @@ def resolve(s: Scenario) -> Resolved:
         if sec.assess:
             sections.append(SectionInfo(sec.id, sec.label, sec.start_m, min(sec.end_m, x1)))
     if not sections:
-        sections = [implicit_section(x0, x1, start, extent, travel)]
-    regions = [Region(x0, x1, base), *sec_regions]
+        extent = v.vehicle.wheel_extent_m
+        sections = [implicit_section(x0, x1, run.start_m, extent, run.travel_m)]
+    return sections
+
+
+def _check_positions(s: Scenario, run: _Run, extent: float, errors: ErrorList) -> None:
+    """The wheels, the given start and the monitored points on the track."""
+    x0, L, start, travel = run.x0, run.length_m, run.start_m, run.travel_m
+    x1 = x0 + L
     if extent > L:
         errors.add(
             ["vehicle"],
@@ -786,44 +893,32 @@ def resolve(s: Scenario) -> Resolved:
             errors.add(
                 ["monitored_points_m", j], f"{x} m is outside the track ({x0:g} to {x1:g} m)"
             )
-    errors.raise_if_any()
 
-    full = s.model_copy(
+
+def _filled_in(s: Scenario, run: _Run) -> Scenario:
+    """The scenario with every automatic value filled in."""
+    return s.model_copy(
         update={
-            "track_start_m": x0,
-            "track_length_m": L,
-            "duration_s": duration,
-            "time_step_s": dt,
-            "start_position_m": start,
-            "monitored_points_m": list(s.monitored_points_m or [x0 + L / 2]),
+            "track_start_m": run.x0,
+            "track_length_m": run.length_m,
+            "duration_s": run.duration_s,
+            "time_step_s": run.time_step_s,
+            "start_position_m": run.start_m,
+            "monitored_points_m": list(s.monitored_points_m or [run.x0 + run.length_m / 2]),
         }
     )
+
+
+def _check_excitation(full: Scenario, regions, vehicle: VehicleModel, errors: ErrorList):
+    """The irregularity and the defects checked on the placed model; a measured profile's
+    samples (x_m, z_m), else None."""
     measured = _check_irregularity(full, errors)
-    if s.defects:
+    if full.defects:
+        x0, L = full.track_start_m, full.track_length_m
         n_sleepers = sleeper_positions(L, list(regions)).size
-        ctx = defect_registry.TrackContext(x0, x1, n_sleepers, vehicle)
+        ctx = defect_registry.TrackContext(x0, x0 + L, n_sleepers, vehicle)
         defect_registry.check_defects(full.defects, ctx, errors)
-    errors.raise_if_any()
-    near = END_MARGIN_M - 1e-6  # m; a margin of exactly END_MARGIN_M is enough
-    if start - extent - x0 < near or x1 - (start + travel) < near:
-        warnings.append(
-            f"a wheel comes within {END_MARGIN_M:g} m of a track end: waves reflected "
-            "by the end may affect the results there"
-        )
-    out_dt = s.output_interval_s or max(dt, 5e-4)
-    out_every = max(1, round(out_dt / dt))
-    return Resolved(
-        full,
-        vehicle,
-        tuple(regions),
-        tuple(sections),
-        start,
-        n_steps,
-        dt,
-        out_every,
-        tuple(warnings),
-        measured,
-    )
+    return measured
 
 
 def _check_irregularity(s: Scenario, errors: ErrorList):
@@ -847,10 +942,55 @@ def _check_irregularity(s: Scenario, errors: ErrorList):
     return xs, zs
 
 
-def check_scenario(data) -> Scenario:
-    """Parse and fully check a scenario (dict, JSON text, path or Scenario); raise
-    ScenarioError with every problem. Returns the scenario as given (automatic values not
-    filled in); ``resolve`` gives the model inputs."""
-    scenario = parse_scenario(data)
-    resolve(scenario)
-    return scenario
+def resolve_model(v: Validated) -> Resolved:
+    """Stage 4: place the validated scenario's run (time step, the model's origin and length,
+    start, duration, sections) and check what lies on the track; raise ScenarioError."""
+    s, vehicle = v.scenario, v.vehicle
+    extent = vehicle.wheel_extent_m
+    errors, warnings = ErrorList(), list(v.warnings)
+    # The time step (it depends on the speed, the vehicle and the track, not on the geometry).
+    all_regions = [Region(-math.inf, math.inf, v.base), *v.section_regions]
+    dt = _choose_time_step(s, time_step_limits(s, vehicle, all_regions), errors, warnings)
+    run = _run(v, dt, errors)
+    x0, x1 = run.x0, run.x0 + run.length_m
+    sections = _place_sections(v, run, errors)
+    regions = (Region(x0, x1, v.base), *v.section_regions)
+    _check_positions(s, run, extent, errors)
+    errors.raise_if_any()
+    full = _filled_in(s, run)
+    measured = _check_excitation(full, regions, vehicle, errors)
+    errors.raise_if_any()
+    near = END_MARGIN_M - 1e-6  # m; a margin of exactly END_MARGIN_M is enough
+    if run.start_m - extent - x0 < near or x1 - (run.start_m + run.travel_m) < near:
+        warnings.append(
+            f"a wheel comes within {END_MARGIN_M:g} m of a track end: waves reflected "
+            "by the end may affect the results there"
+        )
+    out_dt = s.output_interval_s or max(run.time_step_s, 5e-4)
+    out_every = max(1, round(out_dt / run.time_step_s))
+    return Resolved(
+        full,
+        vehicle,
+        regions,
+        tuple(sections),
+        run.start_m,
+        run.n_steps,
+        run.time_step_s,
+        out_every,
+        tuple(warnings),
+        measured,
+    )
+
+
+# --------------------------------------------------------------------------- all stages
+def resolve(s: Scenario) -> Resolved:
+    """Check a scenario in depth and resolve it into model inputs; raise ScenarioError:
+    ``resolve_model(validate(merge_presets(s)))``.
+
+    ``Resolved.scenario`` is the scenario with every automatic value filled in: the model's
+    origin ``track_start_m`` and ``track_length_m``, ``duration_s``, ``time_step_s``,
+    ``start_position_m`` and ``monitored_points_m``. Every position, in the scenario and in the
+    model, is a chainage; the rail runs from ``track_start_m`` to ``track_start_m +
+    track_length_m``.
+    """
+    return resolve_model(validate(merge_presets(s)))

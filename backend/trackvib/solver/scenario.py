@@ -7,7 +7,6 @@ Track parameters are per rail seat (one rail, half a sleeper); vehicle parameter
 
 from __future__ import annotations
 
-import copy
 import itertools
 import json
 from pathlib import Path
@@ -35,7 +34,7 @@ from .defects import (
 from .errors import ScenarioError
 from .fields import BeamTheory, Finite, NonNegative, Positive, Strict, TreadProfile
 from .irregularity import SPECTRA
-from .presets import TRACK_PRESETS, VEHICLE_PRESETS, track_preset, vehicle_preset
+from .presets import TRACK_PRESETS, VEHICLE_PRESETS
 
 # The defect models live in solver/defects/ (one module per type); re-exported here.
 __all__ = [
@@ -415,16 +414,6 @@ class Scenario(Strict):
 
 
 # --------------------------------------------------------------------------- loading
-def _deep_merge(base: dict, over: dict) -> dict:
-    out = copy.deepcopy(base)
-    for key, value in over.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _deep_merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
 def _loc(err: dict) -> list:
     return [
         p
@@ -445,11 +434,12 @@ _UNION_TAGS = {
 
 
 def parse_scenario(data: dict | str | Path | Scenario) -> Scenario:
-    """Parse a scenario (dict, JSON text or path) field by field; raise ScenarioError.
+    """Stage 1 of resolving (``stages``): parse a scenario (dict, JSON text or path) field by
+    field; raise ScenarioError.
 
-    Parsing only: the checks that need the resolved model (positions on the track, time
-    step, wheels that exist) are ``resolve.resolve``'s; the public
-    ``resolve.check_scenario`` does both."""
+    Parsing only: presets are merged by ``merge.merge_presets``, and the checks that need the
+    merged parameters or the resolved model (positions on the track, time step, wheels that
+    exist) are ``resolve.resolve``'s; the public ``stages.check_scenario`` does all four."""
     if isinstance(data, Scenario):
         scenario = data
     else:
@@ -486,45 +476,3 @@ load_scenario = parse_scenario  # the public name: parsing only (``resolve`` che
 def scenario_to_dict(scenario: Scenario) -> dict:
     """The normalised scenario as JSON-ready data."""
     return scenario.model_dump(mode="json", exclude_none=True)
-
-
-def preset_vehicle_dict(spec: CarSpec) -> dict:
-    """A car spec merged onto its preset (if any) as a plain dict."""
-    base = vehicle_preset(spec.preset) if spec.preset else {}
-    over = spec.model_dump(exclude_none=True, exclude_defaults=False)
-    over.pop("preset", None)
-    return _deep_merge(base, {k: v for k, v in over.items() if v not in ({}, None)})
-
-
-# Values the solver derives when they are not given: (group, value, the input it is derived
-# from) of seed eq. 17 (ballast mass), 18 (ballast stiffness) and 21 (subgrade from K30).
-DERIVED_FROM: tuple[tuple[str, str, str], ...] = (
-    ("ballast", "mass_kg", "density_kg_per_m3"),
-    ("ballast", "stiffness_N_per_m", "elastic_modulus_Pa"),
-    ("subgrade", "stiffness_N_per_m", "modulus_Pa_per_m"),
-)
-
-
-def _merge_track(base: dict, over: dict) -> dict:
-    """Track overrides applied on a track dict. An input of a derivation given without the
-    value it derives replaces that value from below (preset or base track): the explicit input
-    takes effect (a density given on a preset that states a ballast mass derives the mass)."""
-    out = _deep_merge(base, over)
-    for group, value, source in DERIVED_FROM:
-        given = over.get(group, {})
-        if source in given and value not in given:
-            out.get(group, {}).pop(value, None)
-    return out
-
-
-def preset_track_dict(spec: TrackSpec) -> dict:
-    """A track spec merged onto its preset (if any) as a plain dict."""
-    base = track_preset(spec.preset) if spec.preset else {}
-    over = spec.model_dump(exclude_none=True)
-    over.pop("preset", None)
-    return _merge_track(base, over)
-
-
-def merge_overrides(base: dict, overrides: TrackOverrides) -> dict:
-    """Section overrides applied on a resolved track dict."""
-    return _merge_track(base, overrides.model_dump(exclude_none=True))

@@ -21,6 +21,7 @@ import numpy as np
 
 from trackvib.solver.active import decay_length_m
 from trackvib.solver.errors import ErrorList
+from trackvib.solver.merge import merge_cars, merge_overrides, preset_track_dict
 from trackvib.solver.resolve import (
     END_MARGIN_M,
     RUN_IN_M,
@@ -28,12 +29,7 @@ from trackvib.solver.resolve import (
     track_properties,
     vehicle_model,
 )
-from trackvib.solver.scenario import (
-    TrackOverrides,
-    merge_overrides,
-    parse_scenario,
-    preset_track_dict,
-)
+from trackvib.solver.scenario import TrackOverrides, parse_scenario
 from trackvib.solver.track import TrackProperties
 
 # Decay lengths of rail between a wheel and a model end (chosen, assumed): exp(-4 pi) = 3.5e-6
@@ -146,7 +142,7 @@ def slowest_time_constant_s(veh) -> float:
 def _vehicle(vehicle):
     sc = parse_scenario({"vehicle": vehicle, "speed_kmh": 0, "duration_s": 1})
     errors = ErrorList()
-    model = vehicle_model(sc.vehicle, errors)
+    model = vehicle_model(sc.vehicle, merge_cars(sc.vehicle), errors)
     errors.raise_if_any()
     return model
 
