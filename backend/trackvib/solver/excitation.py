@@ -6,13 +6,13 @@ Each defect's part comes from its module in solver/defects/ through the registry
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import defects as registry
 from . import irregularity as irr
+from .defects.base import DrawTrack, decimate
 from .resolve import Resolved
 from .scenario import MeasuredIrregularity, RandomIrregularity
 from .track import Void, sleeper_positions
@@ -29,19 +29,6 @@ class Excitation:
     voids: tuple[Void, ...] = ()
     stiffness_factor: np.ndarray | None = None  # per sleeper
     inputs: dict | None = None
-
-
-def _decimate(x: np.ndarray, z: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """At most ~n points, keeping each bucket's largest |z| so dips survive."""
-    if x.size <= n:
-        return x, z
-    edges = np.linspace(0, x.size, n // 2 + 1).astype(int)
-    keep = []
-    for a, b in itertools.pairwise(edges):
-        seg = z[a:b]
-        keep.extend(sorted({a + int(np.argmin(seg)), a + int(np.argmax(seg))}))
-    keep = np.array(keep)
-    return x[keep], z[keep]
 
 
 def _measured_samples(res: Resolved, spec: MeasuredIrregularity) -> tuple[np.ndarray, np.ndarray]:
@@ -94,28 +81,29 @@ def excitation_for(res: Resolved) -> Excitation:
     for d, kind in kinds:
         if kind.rail_profile is not None:
             rail += kind.rail_profile(d, grid)
-            reported.append(d.model_dump())
+            reported.append((d, kind, d.model_dump()))
     x_wheels = res.wheel_positions_m()
     offset = np.interp(x_wheels, grid, rail)
     for d, kind in kinds:
         if kind.wheel_profile is not None:
             w, z, report = kind.wheel_profile(d, x_wheels, veh)
             offset[:, w] += z
-            reported.append(report)
+            reported.append((d, kind, report))
     sleepers_x = sleeper_positions(L, list(res.regions))
     voids = []
     for d, kind in kinds:
         if kind.sleeper_void is not None:
             k, gap_m, report = kind.sleeper_void(d, sleepers_x)
             voids.append(Void(sleeper=k, gap_m=gap_m))
-            reported.append(report)
+            reported.append((d, kind, report))
     factor = np.ones(sleepers_x.size)
     for d, kind in kinds:
         if kind.support_factor is not None:
             factor *= kind.support_factor(d, sleepers_x)
-            reported.append(d.model_dump())
+            reported.append((d, kind, d.model_dump()))
+    track = DrawTrack(x0_m=float(x0), x1_m=float(x0 + L), sleepers_x_m=sleepers_x)
     if irregularity_info is not None or np.any(rail != 0):
-        xr, zr = _decimate(grid, rail, MAX_REPORTED_POINTS)
+        xr, zr = decimate(grid, rail, MAX_REPORTED_POINTS)
         profile = {"x_m": xr.round(4).tolist(), "z_mm": (zr * 1e3).round(5).tolist()}
     else:
         profile = None
@@ -123,7 +111,10 @@ def excitation_for(res: Resolved) -> Excitation:
         "irregularity": None
         if profile is None
         else {**(irregularity_info or {}), "x_m": profile["x_m"], "z_mm": profile["z_mm"]},
-        "defects": reported,
+        "defects": [
+            {**report, "drawing": registry.drawing_for(d, kind, report, track)}
+            for d, kind, report in reported
+        ],
     }
     has_factor = bool(np.any(factor != 1.0))
     return Excitation(

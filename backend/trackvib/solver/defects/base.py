@@ -10,6 +10,7 @@ wheel-rail gap like a rail dip of the same size.
 from __future__ import annotations
 
 import inspect
+import itertools
 import math
 import typing
 from collections.abc import Callable
@@ -52,6 +53,8 @@ class DefectKind:
       subgrade stiffness.
     * ``extent_m(report) -> (from_m, to_m)``: the stretch of track the defect lies on;
       ``reached(report, x_wheels_m, tol_m) -> bool`` instead for a defect carried by a wheel.
+    * ``drawing(d, report, track) -> dict``: what the result page draws (see
+      ``defects.drawing_for``); without it the registry derives it from the hooks above.
 
     Rail and support defects are reported as their model's ``model_dump()``.
     """
@@ -67,6 +70,7 @@ class DefectKind:
     support_factor: Callable[..., FloatArray] | None = None
     extent_m: Callable[[dict], tuple[float, float] | None] | None = None
     reached: Callable[..., bool] | None = None
+    drawing: Callable[..., dict] | None = None
 
     @property
     def type(self) -> str:
@@ -76,6 +80,29 @@ class DefectKind:
     @property
     def description(self) -> str:
         return inspect.cleandoc(self.model.__doc__ or "")
+
+
+@dataclass(frozen=True)
+class DrawTrack:
+    """What a drawing needs of the track: chainage ``x0_m`` to ``x1_m``, the sleepers' chainage
+    ``sleepers_x_m`` [m]."""
+
+    x0_m: float
+    x1_m: float
+    sleepers_x_m: FloatArray
+
+
+def decimate(x: np.ndarray, z: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """At most ~n points, keeping each bucket's largest and smallest z so dips survive."""
+    if x.size <= n:
+        return x, z
+    edges = np.linspace(0, x.size, n // 2 + 1).astype(int)
+    keep = []
+    for a, b in itertools.pairwise(edges):
+        seg = z[a:b]
+        keep.extend(sorted({a + int(np.argmin(seg)), a + int(np.argmax(seg))}))
+    idx = np.array(keep)
+    return x[idx], z[idx]
 
 
 def check_stretch(d, ctx, loc, errors) -> None:

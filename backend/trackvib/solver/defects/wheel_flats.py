@@ -187,6 +187,28 @@ def _reached(report: dict, x_wheels: np.ndarray, tol_m: float) -> bool:
     return bool(x.max() >= first + chord_m - tol_m)
 
 
+MAX_DRAWN_IMPACTS = 500  # impact markers drawn (assumed)
+
+
+def _drawing(d: WheelFlat, report: dict, track) -> dict:
+    """Where the flat meets the rail: once per revolution from the first impact, on the track."""
+    first = float(report["first_impact_position_m"])
+    step = float(report["circumference_m"])
+    n = int(max(0, min(np.floor((track.x1_m - first) / step) + 1, MAX_DRAWN_IMPACTS)))
+    xs = first + step * np.arange(n)
+    return {
+        "label": f"Wheel flat (wheel {report['wheel']})",
+        "start_m": float(xs[0]) if n else None,
+        "end_m": float(xs[-1]) if n else None,
+        "markers": {
+            "chainage_m": xs.round(4).tolist(),
+            "value": [float(report["depth_mm"])] * n,
+            "quantity": "wheel-flat impact (flat depth)",
+            "unit": "mm",
+        },
+    }
+
+
 KIND = DefectKind(
     model=WheelFlat,
     label="Wheel flat",
@@ -194,4 +216,5 @@ KIND = DefectKind(
     time_step_length=lambda d: (d.length_mm / 1e3, "wheel-flat length"),
     wheel_profile=_wheel_profile,
     reached=_reached,
+    drawing=_drawing,
 )
