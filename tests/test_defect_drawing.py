@@ -192,3 +192,67 @@ def test_a_new_type_registered_in_the_registry_alone_is_drawn(tmp_path):
     expected = np.where(np.abs(u) < 1, -1.5 * (1 - u**2), 0.0)
     assert np.array(d["profile"]["value"]) == pytest.approx(expected, abs=1e-5)
     assert min(d["profile"]["value"]) == pytest.approx(-1.5, rel=1e-3)
+
+
+FRONTEND = Path(__file__).resolve().parents[1] / "frontend" / "js"
+DRAWING_JS = [
+    FRONTEND / "components" / "result" / "trackInputs.js",
+    FRONTEND / "state" / "defectDrawing.js",
+]
+
+
+def test_the_page_names_no_defect_type():
+    """The track plot draws defects from the served drawing: no type tag, no label, no formula."""
+    from trackvib.solver import defects as registry
+
+    for path in DRAWING_JS:
+        text = path.read_text().lower()
+        for kind in registry.KINDS:
+            for name in (kind.type, kind.type.replace("_", " "), kind.label.lower()):
+                assert name not in text, f"{path.name} names the defect type {name!r}"
+        assert "math.cos" not in text and "math.pi" not in text, path.name
+
+
+NODE_SCRIPT = """
+import { readFileSync } from 'node:fs';
+import { defectTraces } from %s;
+const defects = JSON.parse(readFileSync(process.argv[2], 'utf8'));
+console.log(JSON.stringify(defectTraces(defects)));
+"""
+
+
+def test_served_drawings_become_the_page_traces(tmp_path):
+    """The solver's real inputs.defects through the page's drawing function: one trace per
+    served profile and per served set of markers, with the served points."""
+    node = shutil.which("node")
+    assert node, "node is needed to run the page's drawing function"
+    served, _ = _drawn(
+        [
+            {"type": "rail_dip", "position_m": 20.0, "length_m": 1.0, "depth_mm": 2.0},
+            {"type": "wheel_flat", "wheel": 1, "length_mm": 50},
+            {"type": "voided_sleeper", "sleeper": 10, "gap_mm": 1.0},
+            {"type": "soft_spot", "start_m": 40.0, "end_m": 44.0},
+        ]
+    )
+    data = tmp_path / "defects.json"
+    data.write_text(json.dumps(served))
+    script = tmp_path / "draw.mjs"
+    script.write_text(NODE_SCRIPT % json.dumps((FRONTEND / "state" / "defectDrawing.js").as_uri()))
+    out = subprocess.run(
+        [node, str(script), str(data)], capture_output=True, text=True, timeout=120, check=False
+    )
+    assert out.returncode == 0, out.stderr
+    drawn = json.loads(out.stdout)
+    expected = []
+    for d in served:
+        for part in ("profile", "markers"):
+            if d["drawing"][part] is not None:
+                expected.append((d["drawing"][part]["chainage_m"], d["drawing"][part]["value"]))
+    assert len(expected) == 4
+    assert [(t["x"], t["y"]) for t in drawn["traces"]] == expected
+    labels = [d["drawing"]["label"].lower() for d in served]
+    names = [t["name"] for t in drawn["traces"]]
+    assert all(
+        n.startswith(f"{lab} {i + 1}") for i, (n, lab) in enumerate(zip(names, labels, strict=True))
+    )
+    assert [i["text"] for i in drawn["items"]] == [d["drawing"]["summary"] for d in served]
