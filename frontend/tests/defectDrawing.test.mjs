@@ -44,7 +44,7 @@ test('each served drawing becomes its traces, named from its label, with its own
   assert.equal(traces[2].yaxis, 'y2');
   assert.equal(secondAxis, 'support stiffness factor [1]');
   // bands over the stretches that have a length; none for a point
-  assert.deepEqual(shapes.map((s) => [s.x0, s.x1]), [[11.5, 12.5], [30, 33]]);
+  assert.deepEqual(shapes.map((s) => [s.name, s.x0, s.x1]), [['zz groove 1', 11.5, 12.5], ['zz mud 3', 30, 33]]);
   assert.deepEqual(items, [
     { title: '1. zz groove', text: 'position 12 m, depth 0.7 mm' },
     { title: '2. zz pin', text: 'sleeper 4' },

@@ -42,7 +42,7 @@ export function defectTraces(defects) {
     const color = COLORS[i % COLORS.length];
     items.push({ title: `${i + 1}. ${String(dr.label).toLowerCase()}`, text: dr.summary || '' });
     if (typeof dr.start_m === 'number' && typeof dr.end_m === 'number' && dr.end_m > dr.start_m) {
-      shapes.push({ type: 'rect', xref: 'x', yref: 'paper', x0: dr.start_m, x1: dr.end_m, y0: 0, y1: 1, fillcolor: color, opacity: 0.12, line: { width: 0 } });
+      shapes.push({ name, type: 'rect', xref: 'x', yref: 'paper', x0: dr.start_m, x1: dr.end_m, y0: 0, y1: 1, fillcolor: color, opacity: 0.12, line: { width: 0 } });
     }
     const p = dr.profile;
     if (p && Array.isArray(p.chainage_m) && p.chainage_m.length) {
