@@ -256,3 +256,13 @@ def test_served_drawings_become_the_page_traces(tmp_path):
         n.startswith(f"{lab} {i + 1}") for i, (n, lab) in enumerate(zip(names, labels, strict=True))
     )
     assert [i["text"] for i in drawn["items"]] == [d["drawing"]["summary"] for d in served]
+
+
+def test_the_front_end_fixture_is_the_served_defect_types():
+    """frontend/tests/fixtures/defect-types.json, read by the node tests, is today's
+    GET /defect-types answer (regenerate it with ``defects.describe()`` when a type changes)."""
+    from trackvib.solver import defects as registry
+
+    fixture = Path(__file__).resolve().parents[1] / "frontend/tests/fixtures/defect-types.json"
+    served = json.loads(json.dumps({"items": registry.describe()}))
+    assert json.loads(fixture.read_text()) == served
