@@ -8,6 +8,8 @@ import { quantityMap, quantityBySource, quantityLabel } from '../js/state/quanti
 import { checksCsv, envelopesCsv, csvField } from '../js/state/csv.js';
 import { jobDuration } from '../js/state/jobs.js';
 import { plausibilityWarnings, PLAUSIBLE } from '../js/state/plausibility.js';
+import { defectCatalog } from '../js/state/defects.js';
+import { readFileSync } from 'node:fs';
 
 // check rows as service/schemas.py CheckOut serves them
 const row = (section_id, quantity, value, limits, level, extra = {}) => ({ section_id, quantity, unit: 'mm', direction: 'above', value, limits, level, assessed: true, note: '', ...extra });
@@ -92,9 +94,27 @@ test('job duration: elapsed_s, else finished minus started, else running time', 
 
 test('plausibility warnings sit on their fields and follow the thresholds', () => {
   const presets = { tracks: { t: { parameters: { ballast: { stiffness_N_per_m: 1 } } } } };
-  const w = plausibilityWarnings({ track: 't', speed_kmh: PLAUSIBLE.max_ballasted_speed_kmh + 1, defects: [{ type: 'rail_dip', depth_mm: PLAUSIBLE.max_dip_depth_mm + 1 }] }, presets);
-  assert.deepEqual(w.map((x) => x.loc), [['speed_kmh'], ['defects', 0, 'depth_mm']]);
+  const w = plausibilityWarnings({ track: 't', speed_kmh: PLAUSIBLE.max_ballasted_speed_kmh + 1, defects: [] }, presets);
+  assert.deepEqual(w.map((x) => x.loc), [['speed_kmh']]);
   assert.deepEqual(plausibilityWarnings({ track: 't', speed_kmh: 100, defects: [] }, presets), []);
+});
+
+test('a defect field warns above the plausible_max its served schema gives, whatever its type', () => {
+  // the served answer (frontend/tests/fixtures/defect-types.json is today's GET /defect-types)
+  const served = defectCatalog(JSON.parse(readFileSync(new URL('./fixtures/defect-types.json', import.meta.url))));
+  const dipMax = served.rail_dip.fields.find((f) => f.key === 'depth_mm').plausibleMax;
+  const flatMax = served.wheel_flat.fields.find((f) => f.key === 'length_mm').plausibleMax;
+  assert.equal(dipMax, 5);
+  assert.equal(flatMax, 100);
+  const sc = { track: 't', speed_kmh: 100, defects: [{ type: 'rail_dip', depth_mm: dipMax + 1 }, { type: 'rail_dip', depth_mm: dipMax }, { type: 'wheel_flat', wheel: 1, length_mm: flatMax + 20 }] };
+  const w = plausibilityWarnings(sc, {}, served);
+  assert.deepEqual(w.map((x) => x.loc), [['defects', 0, 'depth_mm'], ['defects', 2, 'length_mm']]);
+  assert.match(w[0].msg, /6 mm is more than 5 mm/);
+  assert.match(w[1].msg, /120 mm is more than 100 mm/);
+  // a type the page has never heard of warns from its schema alone
+  const made = defectCatalog({ items: [{ type: 'zz_kind', label: 'Zz kind', schema: { properties: { type: { const: 'zz_kind' }, size_mm: { type: 'number', plausible_max: 2 } } } }] });
+  assert.deepEqual(plausibilityWarnings({ defects: [{ type: 'zz_kind', size_mm: 3 }] }, {}, made).map((x) => x.loc), [['defects', 0, 'size_mm']]);
+  assert.deepEqual(plausibilityWarnings({ defects: [{ type: 'zz_kind', size_mm: 3 }] }, {}), []);
 });
 
 // issue 18, item 2: a band label shows a level only for a checked quantity on an assessed section

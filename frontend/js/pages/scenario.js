@@ -158,7 +158,7 @@ export async function render(main, params) {
   const view = validationView(form, errList, costBox);
   const { showErrors } = view;
 
-  const validate = validator({ view, valState, errList, submitMsg, signal: ctl.signal, presets, scenarioOf: () => buildScenario(st, presets, defectTypes), localErrors: () => numberErrors(numericInputs(form)) });
+  const validate = validator({ view, valState, errList, submitMsg, signal: ctl.signal, presets, defectTypes, scenarioOf: () => buildScenario(st, presets, defectTypes), localErrors: () => numberErrors(numericInputs(form)) });
 
   async function submit() {
     validateSoon.cancel();

@@ -34,7 +34,8 @@ function branch(prop, defs) {
 function autoTitle(key) { return key.split('_').map((w) => w.charAt(0).toUpperCase() + w.slice(1)).join(' '); }
 
 /** Form fields of one defect schema: [{key, label, unit, hint, kind ('number' | 'integer' |
- * 'enum' | 'text' | 'boolean'), options, required, default}] in the schema's order; the
+ * 'enum' | 'text' | 'boolean'), options, required, default, plausibleMax (the schema's
+ * `plausible_max`: above it the page warns, or null)}] in the schema's order; the
  * discriminator `type` is not a field. */
 export function defectFields(schema) {
   const props = (schema && schema.properties) || {};
@@ -55,7 +56,8 @@ export function defectFields(schema) {
     else if (p.type === 'boolean') kind = 'boolean';
     const dflt = p.default === undefined || p.default === null ? null : p.default;
     const hint = p.description || '';
-    out.push({ key, label: title, unit: lf.unit || null, hint: hint || null, kind, options, required: required.has(key), default: dflt, examples: p.examples || null });
+    const plausibleMax = typeof p.plausible_max === 'number' ? p.plausible_max : null;
+    out.push({ key, label: title, unit: lf.unit || null, hint: hint || null, kind, options, required: required.has(key), default: dflt, examples: p.examples || null, plausibleMax });
   }
   return out;
 }

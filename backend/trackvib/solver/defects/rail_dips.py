@@ -21,7 +21,13 @@ class RailDip(Strict):
     length_m: Positive = Field(
         title="Length", description="total length of the dip along the rail, m"
     )
-    depth_mm: Positive = Field(title="Depth", description="depth at the centre, mm")
+    depth_mm: Positive = Field(
+        title="Depth",
+        description="depth at the centre, mm",
+        # assumed (issue 8): a deeper dip is a broken rail rather than a dipped joint; the
+        # dashboard warns above it (a typing slip?) and still accepts it
+        json_schema_extra={"plausible_max": 5},
+    )
     shape: Literal["v", "cosine"] = Field(
         "cosine",
         title="Shape",

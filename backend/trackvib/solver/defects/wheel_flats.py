@@ -29,7 +29,12 @@ class WheelFlat(Strict):
     wheel: Annotated[int, Field(ge=1, le=1000)] = Field(
         title="Wheel", description="wheel number, 1 = leading wheel"
     )
-    length_mm: Positive = Field(title="Length", description="flat length L along the tread, mm")
+    length_mm: Positive = Field(
+        title="Length",
+        description="flat length L along the tread, mm",
+        # assumed (issue 8): longer wheel flats are exceptional; the dashboard warns above it
+        json_schema_extra={"plausible_max": 100},
+    )
     flat: Literal["rounded", "fresh"] = Field(
         "rounded",
         title="Flat",

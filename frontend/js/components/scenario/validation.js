@@ -82,7 +82,7 @@ function problems(n) { return `✗ ${n} problem${n > 1 ? 's' : ''} to fix`; }
 /** The live validation: local number errors first (said on their field, without asking the
  * service, whose answer about a mistyped value can point elsewhere), then POST
  * /scenarios/validate ({scenario, cost, max_expected_seconds}); only the newest answer shows. */
-export function validator({ view, valState, errList, submitMsg, signal, presets, scenarioOf, localErrors }) {
+export function validator({ view, valState, errList, submitMsg, signal, presets, defectTypes, scenarioOf, localErrors }) {
   const { showErrors, showCost, showWarnings } = view;
   let seq = 0;
   const state = (cls, text) => { valState.className = `val-state ${cls}`; valState.textContent = text; };
@@ -93,7 +93,7 @@ export function validator({ view, valState, errList, submitMsg, signal, presets,
     if (local.length) {
       state('bad', problems(local.length));
       showErrors(local);
-      showWarnings(plausibilityWarnings(scenario, presets));
+      showWarnings(plausibilityWarnings(scenario, presets, defectTypes));
       showCost(null);
       return;
     }
@@ -101,7 +101,7 @@ export function validator({ view, valState, errList, submitMsg, signal, presets,
       // this role may not ask the service (403): the local checks only
       state('pending', needsRoleNote('Checking the scenario with the service', 'validate'));
       showErrors([]);
-      showWarnings(plausibilityWarnings(scenario, presets));
+      showWarnings(plausibilityWarnings(scenario, presets, defectTypes));
       showCost(null);
       return;
     }
@@ -115,14 +115,14 @@ export function validator({ view, valState, errList, submitMsg, signal, presets,
       showCost(res.cost, null, res.max_expected_seconds);
       const warnings = res.warnings || [];
       if (warnings.length) add(errList, ...warnings.map((w) => el('li.warning', `warning: ${w}`)));
-      showWarnings(plausibilityWarnings(scenario, presets));
+      showWarnings(plausibilityWarnings(scenario, presets, defectTypes));
     } catch (err) {
       if (err.name === 'AbortError' || my !== seq) return;
       const fe = err.fieldErrors;
       if (err.status === 422 && fe.length) {
         state('bad', problems(fe.length));
         showErrors(fe);
-        showWarnings(plausibilityWarnings(scenario, presets));
+        showWarnings(plausibilityWarnings(scenario, presets, defectTypes));
         const withEst = fe.find((e) => e.estimate);
         if (withEst) showCost(withEst.estimate, 'Too expensive for this service: shorten the duration or the track, or use a larger time step.', withEst.max_expected_seconds);
         else showCost(null);
