@@ -9,7 +9,7 @@ import { checksCsv, envelopesCsv, csvField } from '../js/state/csv.js';
 import { jobDuration } from '../js/state/jobs.js';
 import { plausibilityWarnings, PLAUSIBLE } from '../js/state/plausibility.js';
 import { defectCatalog } from '../js/state/defects.js';
-import { readFileSync } from 'node:fs';
+import { liveAnswer } from './liveAnswers.mjs';
 
 // check rows as service/schemas.py CheckOut serves them
 const row = (section_id, quantity, value, limits, level, extra = {}) => ({ section_id, quantity, unit: 'mm', direction: 'above', value, limits, level, assessed: true, note: '', ...extra });
@@ -100,8 +100,8 @@ test('plausibility warnings sit on their fields and follow the thresholds', () =
 });
 
 test('a defect field warns above the plausible_max its served schema gives, whatever its type', () => {
-  // the served answer (frontend/tests/fixtures/defect-types.json is today's GET /defect-types)
-  const served = defectCatalog(JSON.parse(readFileSync(new URL('./fixtures/defect-types.json', import.meta.url))));
+  // the live answer of GET /api/v1/defect-types (liveAnswers.mjs)
+  const served = defectCatalog(liveAnswer('defect-types'));
   const dipMax = served.rail_dip.fields.find((f) => f.key === 'depth_mm').plausibleMax;
   const flatMax = served.wheel_flat.fields.find((f) => f.key === 'length_mm').plausibleMax;
   assert.equal(dipMax, 5);
