@@ -30,6 +30,11 @@ def _errors(scenario: dict) -> list[dict]:
     [
         ({"speed_mph": 3}, ["speed_mph"], "not permitted"),
         (
+            {"vehicle": {"type": "consist", "cars": ["cc2600", "nope"]}},
+            ["vehicle", "cars"],
+            "car 1: unknown vehicle preset 'nope'",
+        ),
+        (
             {"track": {"preset": "zhai-2004", "ballast": {"stifness_N_per_m": 1}}},
             ["track", "ballast", "stifness_N_per_m"],
             "not permitted",

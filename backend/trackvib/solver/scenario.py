@@ -241,6 +241,16 @@ class ConsistSpec(Strict):
     cars: list[Annotated[str | CarSpec, Field()]] = Field(min_length=1, max_length=20)
     gap_m: NonNegative = 0.0
 
+    @field_validator("cars")
+    @classmethod
+    def _known_names(cls, cars):
+        """A car given by name names a preset (checked here, at parsing, like a car's preset)."""
+        for i, car in enumerate(cars):
+            if isinstance(car, str) and car not in VEHICLE_PRESETS:
+                known = ", ".join(VEHICLE_PRESETS)
+                raise ValueError(f"car {i}: unknown vehicle preset {car!r}; known: {known}")
+        return cars
+
 
 def _vehicle_tag(value: Any) -> str:
     if isinstance(value, str):
