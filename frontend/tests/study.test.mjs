@@ -1,7 +1,7 @@
 // node --test frontend/tests/
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { studyForm, newRun, studyBody, studyFieldKeys, durationText, estimateText, progressText, timingText, isStudyActive } from '../js/state/study.js';
+import { studyForm, newRun, studyBody, studyFieldKeys, durationText, estimateText, progressText, timingText, isStudyActive, runInProfileOptions, unmeasuredText } from '../js/state/study.js';
 import { placeErrors } from '../js/state/lines.js';
 
 const LINE = { id: 'L1', start_m: 0, end_m: 5000 };
@@ -74,4 +74,26 @@ test('the estimate names the calibration and the waves', () => {
     `200 windows × 1 run = 200 jobs, about ${durationText(1800)} (model × 6.6, measured on the last 20 jobs); queued in waves of at most 50 jobs.`);
   const fresh = { windows: 2, jobs: 2, expected_seconds: 20, wave_jobs: 50, calibration: { factor: 1, jobs: 0 } };
   assert.equal(estimateText(fresh, 1), `2 windows × 1 run = 2 jobs, about ${durationText(20)} (the cost model's figure: no job has run yet).`);
+});
+
+const PRESETS = { run_in_profiles: [{ name: 'flat', label: 'flat taper', default: true }, { name: 'mirrored', label: 'mirrored recording', default: false }] };
+
+test('the run-in profile: the served options and default, sent only with a recording', () => {
+  assert.deepEqual(runInProfileOptions(PRESETS), { options: [['flat', 'flat taper'], ['mirrored', 'mirrored recording']], default: 'flat' });
+  assert.deepEqual(runInProfileOptions({}), { options: [], default: '' });
+  const f = studyForm(LINE, [{ id: 7 }], PRESETS);
+  assert.equal(f.run_in_profile, 'flat');
+  f.run_in_profile = 'mirrored';
+  assert.equal(studyBody(f).body.run_in_profile, 'mirrored');
+  assert.equal(studyBody({ ...f, source: 'none' }).body.run_in_profile, undefined);
+  assert.equal(studyBody({ ...f, source: 'psd' }).body.run_in_profile, undefined);
+  assert.ok(studyFieldKeys(1).includes('run_in_profile')); // its 422 shows on its field
+});
+
+test('the unmeasured stretches in km+m with the served label of the run-in profile', () => {
+  const s = { run_in_profile: 'flat', unmeasured_stretches: [{ start_m: 11955, end_m: 12000 }, { start_m: 12600, end_m: 12645.4 }] };
+  assert.equal(unmeasuredText(s, PRESETS), 'Unmeasured: 11+955 – 12+000, 12+600 – 12+645 (beyond the recording: flat taper)');
+  assert.equal(unmeasuredText(s, null), 'Unmeasured: 11+955 – 12+000, 12+600 – 12+645 (beyond the recording: flat)');
+  assert.equal(unmeasuredText({ run_in_profile: null, unmeasured_stretches: [] }, PRESETS), '');
+  assert.equal(unmeasuredText(null, PRESETS), '');
 });

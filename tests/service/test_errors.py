@@ -236,6 +236,18 @@ def test_presets_serve_the_solvers_spectra_in_order(make_client):
     assert len({s["label"] for s in spectra}) == len(spectra), "labels tell the spectra apart"
 
 
+def test_presets_serve_the_run_in_profiles_the_study_takes(client):
+    """GET /presets ``run_in_profiles``: the solver's one list in order, labelled, its default
+    marked once (the study form offers exactly these)."""
+    from trackvib.study import DEFAULT_RUN_IN_PROFILE, RUN_IN_PROFILES
+
+    served = client.get("/presets").json()["run_in_profiles"]
+    assert [p["name"] for p in served] == list(RUN_IN_PROFILES)
+    assert [p["name"] for p in served if p["default"]] == [DEFAULT_RUN_IN_PROFILE]
+    assert all(p["label"].strip() for p in served)
+    assert len({p["label"] for p in served}) == len(served)
+
+
 def test_presets_serve_the_parameter_choices_the_solver_takes(client):
     """GET /presets ``choices``: every listed name is accepted for its parameter, another is
     refused naming it (the dashboard's selects offer exactly these)."""

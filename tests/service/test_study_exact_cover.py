@@ -160,3 +160,29 @@ def test_a_section_the_recording_does_not_cover_is_refused_on_the_range(exact_co
     stretches = r.json()["unmeasured_stretches"]
     assert [s["end_m"] for s in stretches[:1]] == [12100.0]
     assert all(outside_every_section(s, "S2") for s in stretches)
+
+
+def km_m(m: float) -> str:
+    """Chainage as the report writes it, km+m to a tenth of a metre, the tenth left out when
+    it is 0 (12345 -> "12+345", 12637.6 -> "12+637.6"); positive chainage only."""
+    tenths = round(m * 10)
+    km, rest = divmod(tenths, 10_000)
+    return f"{km}+{rest // 10:03d}" + (f".{rest % 10}" if rest % 10 else "")
+
+
+def test_the_report_names_the_unmeasured_stretches_and_what_stood_in(exact_cover):
+    """The printable report lists each unmeasured stretch in km+m with the run-in profile's
+    label as GET /presets serves it."""
+    import html
+    import re
+
+    svc, _, _, _, done = exact_cover
+    c = svc.client
+    labels = {p["name"]: p["label"] for p in c.get("/presets").json()["run_in_profiles"]}
+    rep = c.get(f"/studies/{done['id']}/report")
+    assert rep.status_code == 200, rep.text
+    text = html.unescape(re.sub(r"<[^>]+>", " ", rep.text))
+    stretches = done["unmeasured_stretches"]
+    want = ", ".join(f"{km_m(s['start_m'])} – {km_m(s['end_m'])}" for s in stretches)
+    assert len(stretches) == 2 and stretches[0]["start_m"] < START_M
+    assert f"unmeasured {want} (beyond the recording: {labels['flat']})" in " ".join(text.split())

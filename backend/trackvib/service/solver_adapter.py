@@ -187,6 +187,28 @@ def run_in_profiles() -> tuple[tuple[str, ...], str]:
     return study.RUN_IN_PROFILES, study.DEFAULT_RUN_IN_PROFILE
 
 
+def run_in_profile_label(name: str) -> str:
+    """The words for one run-in profile (``study.RUN_IN_PROFILE_LABELS``; the name if unknown)."""
+    from trackvib import study
+
+    return study.RUN_IN_PROFILE_LABELS.get(name, name)
+
+
+def run_in_profile_choices() -> list[dict[str, Any]]:
+    """The run-in profiles as a form offers them: ``[{"name", "label", "default"}]`` in the
+    solver's order (``study.RUN_IN_PROFILES`` and ``RUN_IN_PROFILE_LABELS``)."""
+    from trackvib import study
+
+    return [
+        {
+            "name": n,
+            "label": study.RUN_IN_PROFILE_LABELS[n],
+            "default": n == study.DEFAULT_RUN_IN_PROFILE,
+        }
+        for n in study.RUN_IN_PROFILES
+    ]
+
+
 def study_unmeasured(
     windows, profile: tuple[Any, Any], run_in_profile: str
 ) -> tuple[dict[int, list[dict[str, float]]], list[dict[str, float]]]:

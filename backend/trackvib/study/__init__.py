@@ -20,6 +20,7 @@ No web, database or queue here (see docs/study.md). The API:
 
 from .scenario import (
     DEFAULT_RUN_IN_PROFILE,
+    RUN_IN_PROFILE_LABELS,
     RUN_IN_PROFILES,
     RecordedProfile,
     unmeasured_stretches,
@@ -49,6 +50,7 @@ __all__ = [
     "DEFAULT_WINDOW_M",
     "ENVELOPE_QUANTITIES",
     "RUN_IN_PROFILES",
+    "RUN_IN_PROFILE_LABELS",
     "SECTION_MAXIMA",
     "SECTION_MINIMA",
     "Margins",

@@ -19,6 +19,8 @@ TOL_M = 1e-6  # pieces shorter than this are dropped, m (as solver/coverage.py's
 # the API (the study request's ``run_in_profile``).
 RUN_IN_PROFILES = ("flat", "mirrored")
 DEFAULT_RUN_IN_PROFILE = "flat"
+# How a page and the report name each (served with the names by GET /presets)
+RUN_IN_PROFILE_LABELS = {"flat": "flat taper", "mirrored": "mirrored recording"}
 # Sample spacing of the flat taper, m (chosen, assumed): the solver interpolates linearly; over
 # a taper of L metres the chord error is below edge * (pi / L)^2 * h^2 / 16, under 1e-4 of the
 # edge value for L >= 10 m.

@@ -5,7 +5,7 @@ import { el, clear, add, errorBox, loading, reloadRoute, jobsActive, toast, leve
 import { can, needsRoleNote } from '../auth.js';
 import { studyFormView } from '../components/study/studyForm.js';
 import { studyProgress } from '../components/study/studyProgress.js';
-import { isStudyActive } from '../state/study.js';
+import { isStudyActive, unmeasuredText } from '../state/study.js';
 import { quantitiesOrEmpty } from '../catalog.js';
 import { sectionColumns, sectionRows } from '../state/studySections.js';
 
@@ -83,6 +83,8 @@ async function renderProgress(main, id) {
   const actions = el('div.actions');
   const result = el('div');
   main.append(el('div.page-head', el('div', el('h1', `Study ${id}`), head), actions), el('div.panel', { 'data-testid': 'study-panel' }, prog, result));
+  // the run-in profiles' labels (GET /presets); without them the profile's name shows
+  const presets = await api.presets().catch(() => null);
   const act = async (fn, done) => { try { await fn(); toast(done); } catch (err) { toast(err.message, true); } };
   // the report opens at a plain link in a new tab: its read-only key (GET /studies/{id}/report-link)
   // stands in for the Bearer header, which a new tab does not send; bookmarkable until it expires
@@ -128,6 +130,8 @@ async function renderProgress(main, id) {
     drawActions(s);
     clear(head).append(el('div.sub', `line ${s.line_id}${s.line_version ? ` v${s.line_version}` : ''}${s.label ? ` · ${s.label}` : ''} · `,
       el('a', { href: `#/lines/${encodeURIComponent(s.line_id)}?study=${s.id}${s.recording_id ? `&recording=${s.recording_id}` : ''}`, 'data-testid': 'study-line-view' }, 'open on the line view')));
+    const unmeasured = unmeasuredText(s, presets);
+    if (unmeasured) head.appendChild(el('div.sub', { 'data-testid': 'study-unmeasured' }, unmeasured));
     if (isStudyActive(s)) { jobsActive(); timer = setTimeout(poll, 1000); }
   }
   await poll();

@@ -4,8 +4,18 @@ import { readChainageField, formatRange, chainageText } from './chainage.js';
 import { parseNumber } from './numbers.js';
 import { isActive } from './jobs.js';
 
-/** The form's starting state for a line (LineOut or null) and its recordings. */
-export function studyForm(line, recordings = []) {
+/** The run-in profiles GET /presets serves ("run_in_profiles": [{name, label, default}]) ->
+ * {options: [[name, label]], default: the served default's name ('' when none is served)}. */
+export function runInProfileOptions(presets) {
+  const served = (presets && Array.isArray(presets.run_in_profiles)) ? presets.run_in_profiles : [];
+  const options = served.map((p) => [p.name, p.label || p.name]);
+  const def = served.find((p) => p.default);
+  return { options, default: def ? def.name : '' };
+}
+
+/** The form's starting state for a line (LineOut or null), its recordings and the GET /presets
+ * answer (its run-in profiles: the served default is chosen). */
+export function studyForm(line, recordings = [], presets = null) {
   const latest = recordings.length ? recordings[0] : null;
   return {
     line_id: line ? line.id : '',
@@ -16,6 +26,7 @@ export function studyForm(line, recordings = []) {
     source: latest ? String(latest.id) : 'none', // a recording id, 'psd' or 'none'
     spectrum: 'fra-5',
     seed: '0',
+    run_in_profile: runInProfileOptions(presets).default, // with a recording; '' = service default
     runs: [{ vehicle: 'manchester-coach', speed_kmh: '120' }],
     limit_set: 'default',
     label: '',
@@ -62,6 +73,7 @@ export function studyBody(form) {
   } else if (src !== 'none') {
     const id = Number(src);
     body.recording_id = Number.isFinite(id) ? id : src;
+    if (form.run_in_profile) body.run_in_profile = form.run_in_profile;
   }
   body.runs = (form.runs || []).map((r, i) => {
     const run = { vehicle: String(r.vehicle || '').trim() };
@@ -85,9 +97,22 @@ export function studyBody(form) {
 
 /** The field keys of the study form with `n` runs (for state/lines.js placeErrors). */
 export function studyFieldKeys(n) {
-  const keys = ['line_id', 'line_version', 'from_m', 'to_m', 'recording_id', 'irregularity', 'irregularity.seed', 'runs', 'limit_set', 'label', 'window_m'];
+  const keys = ['line_id', 'line_version', 'from_m', 'to_m', 'recording_id', 'run_in_profile', 'irregularity', 'irregularity.seed', 'runs', 'limit_set', 'label', 'window_m'];
   for (let i = 0; i < n; i += 1) keys.push(`runs.${i}`, `runs.${i}.vehicle`, `runs.${i}.speed_kmh`);
   return keys;
+}
+
+/** A study's (or estimate's) unmeasured_stretches -> one line for the engineer, '' when there
+ * is none: "Unmeasured: 11+955 – 12+000, 12+600 – 12+645 (beyond the recording: flat taper)".
+ * `presets` (GET /presets) names the run-in profile; without it the profile's name shows. */
+export function unmeasuredText(out, presets = null) {
+  const stretches = (out && out.unmeasured_stretches) || [];
+  if (!stretches.length) return '';
+  const profile = out.run_in_profile;
+  const served = (presets && presets.run_in_profiles) || [];
+  const match = served.find((p) => p.name === profile);
+  const label = match ? match.label : (profile || 'unknown run-in');
+  return `Unmeasured: ${stretches.map((s) => formatRange(s.start_m, s.end_m)).join(', ')} (beyond the recording: ${label})`;
 }
 
 /** Seconds as "45 s", "3 min 20 s", "1 h 05 min". */

@@ -10,7 +10,7 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from trackvib.service import checks
+from trackvib.service import checks, solver_adapter
 from trackvib.service.models import CheckRow, StudyRow
 from trackvib.service.studies import views
 
@@ -47,6 +47,18 @@ def km(chainage_m: float) -> str:
     whole_km, rest = divmod(tenths, 10_000)
     text = f"{rest / 10:05.1f}" if rest % 10 else f"{rest // 10:03d}"
     return f"{sign}{whole_km}+{text}"
+
+
+def unmeasured_text(study: StudyRow) -> str:
+    """Where the study's windows met no measured geometry, km+m, and what stood in there:
+    "11+955 - 12+000, 12+600 - 12+645 (beyond the recording: flat taper)"; "none" without."""
+    stretches = study.margins.get("unmeasured_stretches") or []
+    if not stretches:
+        return "none"
+    profile = study.margins.get("run_in_profile")
+    label = solver_adapter.run_in_profile_label(profile) if profile else "?"
+    where = ", ".join(f"{km(s['start_m'])} – {km(s['end_m'])}" for s in stretches)
+    return f"{where} (beyond the recording: {label})"
 
 
 def _e(v: Any) -> str:
@@ -349,6 +361,7 @@ def render(session: Session, study: StudyRow) -> str:
             f"{study.margins.get('run_in_m', 0):.1f} m, "
             f"run-out {study.margins.get('run_out_m', 0):.1f} m",
         ],
+        *([["unmeasured", unmeasured_text(study)]] if study.recording_id else []),
         ["status", f"{study.status}" + (f": {study.error}" if study.error else "")],
         ["model", study.model_version or "?"],
     ]

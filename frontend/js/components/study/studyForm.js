@@ -3,7 +3,7 @@
 // estimate (POST /studies/estimate: windows and expected time) before the engineer submits.
 import { api } from '../../api.js';
 import { el, clear, field, debounce } from '../../ui.js';
-import { studyForm, studyBody, newRun, studyFieldKeys, estimateText } from '../../state/study.js';
+import { studyForm, studyBody, newRun, studyFieldKeys, estimateText, runInProfileOptions, unmeasuredText } from '../../state/study.js';
 import { placeErrors } from '../../state/lines.js';
 import { formatRange } from '../../state/chainage.js';
 import { spectrumOptions } from '../../state/spectra.js';
@@ -13,7 +13,7 @@ import { chainageEcho } from '../chainageEcho.js';
 /** opts: {lines, line, recordings, vehicles: names, limitSets: names, presets: the GET /presets
  * answer (its "spectra" fill the spectrum select), onLine(lineId), onSubmitted(study)} */
 export function studyFormView({ lines, line, recordings, vehicles, limitSets, presets, onLine, onSubmitted }) {
-  const st = studyForm(line, recordings);
+  const st = studyForm(line, recordings, presets);
   if (limitSets.length && !limitSets.includes(st.limit_set)) st.limit_set = limitSets[0];
   if (vehicles.length && !vehicles.includes(st.runs[0].vehicle)) st.runs[0].vehicle = vehicles[0];
   const msgs = new Map();
@@ -47,6 +47,8 @@ export function studyFormView({ lines, line, recordings, vehicles, limitSets, pr
       const est = await api.estimateStudy(body);
       if (my !== estSeq) return;
       estBox.textContent = estimateText(est, body.runs.length);
+      const unmeasured = unmeasuredText(est, presets);
+      if (unmeasured) estBox.appendChild(el('div.hint', { 'data-testid': 'study-estimate-unmeasured' }, unmeasured));
       estBox.dataset.windows = String(est.windows);
       submit.disabled = false;
     } catch (err) {
@@ -96,7 +98,7 @@ export function studyFormView({ lines, line, recordings, vehicles, limitSets, pr
   }
 
   function drawSource() {
-    for (const k of ['irregularity.seed', 'recording_id', 'irregularity']) msgs.delete(k);
+    for (const k of ['irregularity.seed', 'recording_id', 'run_in_profile', 'irregularity']) msgs.delete(k);
     clear(srcBox);
     srcBox.appendChild(bind('source', {
       type: 'select', label: 'Recording', testid: 'study-source', errKey: 'recording_id', rerender: true,
@@ -108,6 +110,13 @@ export function studyFormView({ lines, line, recordings, vehicles, limitSets, pr
       srcBox.appendChild(bind('seed', { type: 'number', label: 'Seed', testid: 'study-seed', errKey: 'irregularity.seed' }));
       const note = spectraUnavailable(unavailable);
       if (note) srcBox.appendChild(note);
+    } else if (st.source !== 'none') {
+      // a recording: what the windows' run-ins and run-outs meet beyond it (GET /presets)
+      const { options } = runInProfileOptions(presets);
+      srcBox.appendChild(bind('run_in_profile', {
+        type: 'select', label: 'Beyond the recording', testid: 'study-run-in-profile',
+        options: options.length ? options : [['', 'service default']],
+      }));
     }
   }
   function draw() { drawSource(); }

@@ -21,7 +21,8 @@ def get_presets(session: SessionDep) -> dict[str, Any]:
     """``vehicles`` and ``tracks`` (name -> description, source, parameters), ``spectra``
     (``[{"name", "label", "family", "default_min_wavelength_m", "default_max_wavelength_m"}]``
     in the solver's order), ``choices`` (the parameters that take a name: ``{"beam": [...],
-    "tread": [...]}``) and ``limit_sets``."""
+    "tread": [...]}``), ``run_in_profiles`` (what a study window meets beyond its recording:
+    ``[{"name", "label", "default"}]``) and ``limit_sets``."""
     try:
         data = solver_adapter.presets()
         spectra = solver_adapter.spectra()
@@ -39,5 +40,6 @@ def get_presets(session: SessionDep) -> dict[str, Any]:
         "tracks": data.get("tracks", {}),
         "spectra": spectra,
         "choices": data.get("choices", {}),
+        "run_in_profiles": solver_adapter.run_in_profile_choices(),
         "limit_sets": [LimitSetOut.model_validate(r) for r in rows],
     }
