@@ -102,3 +102,34 @@ def test_a_study_of_an_archived_line_is_refused(lines_client):
 def test_archive_of_an_unknown_line_is_404(lines_client):
     assert lines_client.post("/lines/NOPE/archive").status_code == 404
     assert lines_client.get("/lines", params={"include_archived": "maybe"}).status_code == 422
+
+
+def _recording(name: str) -> dict:
+    x = [0.25 * i for i in range(481)]  # 0 to 120 m
+    return {"name": name, "chainage_m": x, "longitudinal_level_mm": [0.5] * len(x)}
+
+
+def test_a_recording_upload_to_an_archived_line_is_refused_and_nothing_stored(lines_client):
+    """JSON and CSV uploads alike answer 409 on an archived line: no recording, no alert."""
+    c = lines_client
+    assert c.post("/lines/AR-1/archive").status_code == 200
+    alerts_before = c.get("/alerts").json()["total"]
+    csv = "chainage_m,longitudinal_level_mm\n" + "".join(f"{0.25 * i},0.5\n" for i in range(481))
+    uploads = [
+        {"json": _recording("json upload")},
+        {"files": {"file": ("r.csv", csv, "text/csv")}, "data": {"name": "csv upload"}},
+    ]
+    for kwargs in uploads:
+        r = c.post("/lines/AR-1/recordings", **kwargs)
+        assert r.status_code == 409, r.text
+        item = r.json()["detail"][0]
+        assert item["type"] == "line_archived" and item["loc"] == ["path", "line_id"]
+        assert "unarchive" in item["msg"]
+    assert c.get("/lines/AR-1/recordings").json()["items"] == []
+    assert c.get("/alerts").json()["total"] == alerts_before
+    assert c.get("/audit", params={"action": "recording.create"}).json()["items"] == []
+    # brought back, the same upload is stored
+    assert c.post("/lines/AR-1/unarchive").status_code == 200
+    r = c.post("/lines/AR-1/recordings", json=_recording("json upload"))
+    assert r.status_code == 201, r.text
+    assert len(c.get("/lines/AR-1/recordings").json()["items"]) == 1

@@ -235,6 +235,8 @@ async def _from_form(line_id: str, request: Request) -> tuple[RecordingIn, Any]:
 
 def _store(session, line_id: str, body: RecordingIn, profile, user: str) -> RecordingOut:
     line = get_line_or_404(session, line_id)
+    if line.archived_at is not None:  # archived while the upload was read: still refused
+        raise lines.archived_refusal(line, ["path", "line_id"])
     ver = lines.get_version(session, line.id, line.version)
     if body.limit_set:
         limit_set = crud.get_limit_set(session, body.limit_set)
@@ -294,6 +296,8 @@ async def create_recording(
     line_id: LineId, request: Request, session: SessionDep, principal: EngineerDep
 ) -> RecordingOut:
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    # an archived line takes no recording (409, as its other writes): said before the body is read
+    await run_in_threadpool(lines.refuse_archived, session, line_id, ["path", "line_id"])
     request = await _decoded(line_id, request)
     if ctype == "multipart/form-data":
         body, profile = await _from_form(line_id, request)
