@@ -103,3 +103,21 @@ def test_progress_reports_elapsed_and_the_time_left_at_the_measured_rate(make_cl
     assert 100 <= t["elapsed_s"] < 100 + 60  # since the first window started
     # one window per elapsed / done seconds: the windows not done take that long each
     assert t["remaining_s"] == pytest.approx(t["elapsed_s"] * (total - done) / done, abs=0.2)
+
+
+def test_a_job_serves_the_calibrated_wall_time_of_its_estimate(make_client):
+    """GET /jobs/{id} serves expected_wall_seconds: its model estimate times the factor
+    measured on the recent jobs, the same factor POST /scenarios/validate uses."""
+    k = 4.0
+    c = make_client()
+    ids = [c.post("/jobs", json={"scenario": {**QUICK, "speed_kmh": 40 + 5 * i}}).json()["id"]
+           for i in range(2)]  # fmt: skip
+    fresh = c.get(f"/jobs/{ids[0]}").json()
+    assert fresh["calibration"]["jobs"] == 0
+    assert fresh["expected_wall_seconds"] == pytest.approx(fresh["expected_seconds"], rel=1e-3)
+    _record(c.database_url, ids, k)
+    new = c.post("/jobs", json={"scenario": QUICK}).json()
+    assert new["calibration"]["jobs"] == 2 and new["calibration"]["factor"] == pytest.approx(k)
+    job = c.get(f"/jobs/{new['id']}").json()
+    assert job["expected_wall_seconds"] == pytest.approx(k * job["expected_seconds"], rel=1e-3)
+    assert job["calibration"] == c.post("/scenarios/validate", json=QUICK).json()["calibration"]

@@ -429,6 +429,13 @@ class JobOut(BaseModel):
 
 class JobDetail(JobOut):
     scenario: ScenarioJSON
+    expected_wall_seconds: float | None = Field(
+        None,
+        description="expected_seconds times calibration.factor (measured on the service's "
+        "recent succeeded jobs at the time of asking, as POST /scenarios/validate serves it): "
+        "the wall time to expect, s; null without a model estimate",
+    )
+    calibration: CalibrationOut | None = None
 
     @field_validator("scenario", mode="before")
     @classmethod

@@ -10,7 +10,7 @@ import {
 import { can } from '../auth.js';
 import { worstBySection } from '../state/checks.js';
 import { envelopesCsv, checksCsv } from '../state/csv.js';
-import { jobDuration, isActive } from '../state/jobs.js';
+import { jobDuration, isActive, expectedTime } from '../state/jobs.js';
 import { purge } from '../components/plots.js';
 import { notAssessedNote } from '../components/badges.js';
 import { checksPanel } from '../components/checksTable.js';
@@ -56,13 +56,15 @@ export async function render(main, params) {
 
   function drawMeta(j) {
     clear(meta);
-    const est = j.expected_seconds;
+    const est = expectedTime({ modelSeconds: j.expected_seconds, wallSeconds: j.expected_wall_seconds, calibration: j.calibration });
+    const estText = est.seconds === null ? '' : est.calibrated
+      ? ` (expected ${fmtDuration(est.seconds)}, ${est.note})` : ` (cost model's estimate ${fmtDuration(est.seconds)})`;
     add(meta, 
       el('dt', 'Limit set'), el('dd', { 'data-testid': 'job-limit-set' }, el('a', { href: `#/limits/${encodeURIComponent(j.limit_set)}` }, j.limit_set),
         j.limit_set_version !== undefined && j.limit_set_version !== null ? ` version ${j.limit_set_version}` : ''),
       el('dt', 'Created'), el('dd', fmtTime(j.created_at)),
       el('dt', 'Started / finished'), el('dd', `${fmtTime(j.started_at)} / ${fmtTime(j.finished_at)}`),
-      el('dt', 'Run time'), el('dd', { 'data-testid': 'job-duration' }, `${fmtDuration(jobDuration(j))}${est ? ` (estimated ${fmtDuration(est)})` : ''}`),
+      el('dt', 'Run time'), el('dd', { 'data-testid': 'job-duration' }, `${fmtDuration(jobDuration(j))}${estText}`),
       j.attempts ? el('dt', 'Attempts') : null, j.attempts ? el('dd', String(j.attempts)) : null,
     );
   }

@@ -2,6 +2,7 @@
 // side list), plausibility warnings, and the cost estimate.
 import { api } from '../../api.js';
 import { add, el, clear, fmt } from '../../ui.js';
+import { expectedTime } from '../../state/jobs.js';
 import { normLoc } from '../../state/scenario.js';
 import { plausibilityWarnings } from '../../state/plausibility.js';
 import { can, needsRoleNote } from '../../auth.js';
@@ -50,16 +51,19 @@ export function validationView(form, errList, costBox) {
     }
   }
 
-  function showCost(est, extra, maxSeconds) {
+  /** est: the cost model's figures; wall: {wallSeconds, calibration} of POST /scenarios/validate
+   * (the calibrated time shows where it is given, else the model's, labelled as such). */
+  function showCost(est, extra, maxSeconds, wall = {}) {
     clear(costBox);
     if (!est) { costBox.appendChild(el('span.muted', 'The estimate appears once the scenario is valid.')); return; }
-    const sec = est.expected_seconds;
+    const t = expectedTime({ modelSeconds: est.expected_seconds, ...wall });
     costBox.appendChild(el('dl',
       el('dt', 'Degrees of freedom'), el('dd', { 'data-testid': 'cost-dofs' }, est.dofs !== undefined ? String(est.dofs) : '—'),
       el('dt', 'Time steps'), el('dd', { 'data-testid': 'cost-steps' }, est.steps !== undefined ? String(est.steps) : '—'),
-      el('dt', 'Expected solve time'), el('dd', { 'data-testid': 'cost-seconds' }, sec !== undefined ? `${fmt(sec, 2)} s` : '—'),
+      el('dt', { 'data-testid': 'cost-seconds-label' }, t.label), el('dd', { 'data-testid': 'cost-seconds', 'data-calibrated': String(t.calibrated) }, t.seconds !== null ? `${fmt(t.seconds, 2)} s` : '—'),
       maxSeconds ? el('dt', 'Service maximum') : null, maxSeconds ? el('dd', `${fmt(maxSeconds, 3)} s`) : null,
     ));
+    if (t.note) costBox.appendChild(el('div.hint', { 'data-testid': 'cost-seconds-note' }, t.note));
     if (extra) costBox.appendChild(el('div.warn-box.small', extra));
   }
 
@@ -112,7 +116,7 @@ export function validator({ view, valState, errList, submitMsg, signal, presets,
       showErrors([]);
       clear(submitMsg);
       state('ok', '✓ scenario is valid');
-      showCost(res.cost, null, res.max_expected_seconds);
+      showCost(res.cost, null, res.max_expected_seconds, { wallSeconds: res.expected_wall_seconds, calibration: res.calibration });
       const warnings = res.warnings || [];
       if (warnings.length) add(errList, ...warnings.map((w) => el('li.warning', `warning: ${w}`)));
       showWarnings(plausibilityWarnings(scenario, presets));

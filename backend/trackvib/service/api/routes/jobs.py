@@ -23,10 +23,12 @@ from trackvib.service.api.deps import (
 )
 from trackvib.service.csv_cells import text_cell
 from trackvib.service.jobs import lifecycle
+from trackvib.service.jobs.calibration import calibration
 from trackvib.service.jobs.lifecycle import JobStatus
 from trackvib.service.models import JobRow, ResultRow
 from trackvib.service.request_checks import check_scenario, limit_set_or_422
 from trackvib.service.schemas import (
+    CalibrationOut,
     CheckOut,
     DbId,
     ErrorOut,
@@ -67,6 +69,19 @@ def job_out(
             "stalled": shown != job.status,
             "worst_level": worst_level,
             "not_assessed": [NotAssessedOut.model_validate(e) for e in not_assessed or []],
+        }
+    )
+
+
+def with_wall_time(session, out: JobDetail) -> JobDetail:
+    """``out`` with the calibrated wall time of its model estimate (``expected_wall_seconds``)."""
+    if out.expected_seconds is None:
+        return out
+    cal = calibration(session)
+    return out.model_copy(
+        update={
+            "expected_wall_seconds": round(cal.seconds(out.expected_seconds), 4),
+            "calibration": CalibrationOut(**cal.to_dict()),
         }
     )
 
@@ -145,7 +160,7 @@ def create_job(
         job.id,
         after={"label": job.label, "limit_set": limit_set.name, "submitted_by": submitter},
     )
-    out = job_out(job, JobDetail)
+    out = with_wall_time(session, job_out(job, JobDetail))
     session.commit()
     queue.notify_submitted(job.id)
     return out
@@ -189,7 +204,8 @@ def get_job(job_id: JobId, session: SessionDep) -> JobDetail:
     job = _job(session, job_id)
     worst = crud.worst_levels(session, [job.id]).get(job.id)
     unassessed = crud.not_assessed(session, [job.id]).get(job.id)
-    return job_out(job, JobDetail, worst_level=worst, not_assessed=unassessed)
+    out = job_out(job, JobDetail, worst_level=worst, not_assessed=unassessed)
+    return with_wall_time(session, out)
 
 
 @router.post(
