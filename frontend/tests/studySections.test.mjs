@@ -3,7 +3,7 @@
 // rows from GET /studies/{id}/sections.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { sectionColumns, sectionRows } from '../js/state/studySections.js';
+import { sectionColumns, sectionRows, shownLevel } from '../js/state/studySections.js';
 import { quantityMap } from '../js/state/quantities.js';
 
 const served = quantityMap({
@@ -31,4 +31,12 @@ test('a row per section with its km+m range, worst values, level and coverage', 
   assert.deepEqual(rows[1].values, [2.5, null]);
   assert.equal(rows[1].level, 'alert');
   assert.equal(rows[1].note, 'not assessed: run 2 not reached');
+});
+
+test('the shown level: a level reached shows also when partly covered; not assessed is never ok', () => {
+  assert.equal(shownLevel({ level: 'alert', assessed: false }), 'alert');
+  assert.equal(shownLevel({ level: 'immediate_action', assessed: true }), 'immediate_action');
+  assert.equal(shownLevel({ level: null, assessed: false }), 'not_assessed');
+  assert.equal(shownLevel({ level: null, assessed: true }), 'ok');
+  assert.equal(shownLevel(null), 'not_assessed');
 });

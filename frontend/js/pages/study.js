@@ -7,7 +7,7 @@ import { studyFormView } from '../components/study/studyForm.js';
 import { studyProgress } from '../components/study/studyProgress.js';
 import { isStudyActive, unmeasuredText } from '../state/study.js';
 import { quantitiesOrEmpty } from '../catalog.js';
-import { sectionColumns, sectionRows } from '../state/studySections.js';
+import { sectionColumns, sectionRows, shownLevel } from '../state/studySections.js';
 
 export async function render(main, params) {
   return params.id === 'new' ? renderForm(main, params) : renderProgress(main, params.id);
@@ -68,7 +68,7 @@ async function sectionsTable(id) {
       el('tbody', rows.map((r) => el('tr', { 'data-testid': `study-section-${r.id}`, 'data-section': r.id },
         el('td', el('strong', r.id), r.label ? el('span.hint', ` ${r.label}`) : null),
         el('td.mono', { style: { whiteSpace: 'nowrap' } }, r.range),
-        el('td', { 'data-testid': `study-section-level-${r.id}` }, r.assessed || r.level ? levelBadge(r.level ?? 'ok') : levelBadge('not_assessed')),
+        el('td', { 'data-testid': `study-section-level-${r.id}` }, levelBadge(shownLevel(r))),
         el('td', { 'data-testid': `study-section-note-${r.id}` }, r.note),
         r.values.map((v, i) => el('td.num', { 'data-quantity': cols[i].name }, v === null ? '—' : fmt(v)))))))));
   return box;

@@ -3,6 +3,7 @@
 // the service, the same figures as GET /studies/{id}/sections.csv), one column per result
 // quantity that GET /quantities lists (applies_to "response"), in the service's order.
 import { formatRange } from './chainage.js';
+import { NOT_ASSESSED } from './checks.js';
 
 /** The quantity columns: [{name, label, unit}] of the served quantities checked on results. */
 export function sectionColumns(quantities) {
@@ -22,4 +23,12 @@ export function sectionRows(items, columns) {
     assessed: !!s.assessed,
     note: s.coverage_note || (s.assessed ? 'assessed' : 'not assessed'),
   }));
+}
+
+/** The level a section row is shown (and coloured) with: the level reached wherever one is (a
+ * partly covered section too: its exceedance is real), else NOT_ASSESSED when not assessed
+ * (never 'ok'), else 'ok'. */
+export function shownLevel(row) {
+  if (row && row.level) return row.level;
+  return row && row.assessed ? 'ok' : NOT_ASSESSED;
 }

@@ -49,6 +49,24 @@ def km(chainage_m: float) -> str:
     return f"{sign}{whole_km}+{text}"
 
 
+def section_colour(sec: dict[str, Any]) -> str:
+    """A section band's fill: the level reached wherever one is (a partly covered section
+    too: its exceedance is real); else grey when not assessed (never the fine colour); else
+    the fine colour."""
+    if sec.get("worst_level"):
+        return LEVEL_COLOURS.get(sec["worst_level"], NOT_ASSESSED_COLOUR)
+    return LEVEL_COLOURS[None] if sec.get("assessed") else NOT_ASSESSED_COLOUR
+
+
+def section_cell(sec: dict[str, Any]) -> str:
+    """The worst-level cell of the sections table, coloured as ``section_colour``."""
+    level = sec.get("worst_level")
+    if level:
+        partly = "" if sec.get("assessed") else " (partly covered)"
+        return f'<td class="lv-{_e(level)}">{_e(level.replace("_", " "))}{partly}</td>'
+    return "<td>ok</td>" if sec.get("assessed") else '<td class="na">not assessed</td>'
+
+
 def unmeasured_text(study: StudyRow) -> str:
     """Where the study's windows met no measured geometry, km+m, and what stood in there:
     "11+955 - 12+000, 12+600 - 12+645 (beyond the recording: flat taper)"; "none" without."""
@@ -265,7 +283,7 @@ def _strip(
 
     body: list[str] = []
     for sec in sections:
-        colour = LEVEL_COLOURS.get(sec["worst_level"]) if sec["assessed"] else NOT_ASSESSED_COLOUR
+        colour = section_colour(sec)
         body.append(
             f'<rect x="{px(sec["start_m"]):.1f}" y="{top}" '
             f'width="{max(px(sec["end_m"]) - px(sec["start_m"]), 0.5):.1f}" '
@@ -386,12 +404,7 @@ def render(session: Session, study: StudyRow) -> str:
             s["label"],
             km(s["start_m"]),
             km(s["end_m"]),
-            _Raw('<td class="na">not assessed</td>')
-            if not s["assessed"]
-            else _Raw(
-                f'<td class="lv-{_e(s["worst_level"])}">'
-                f"{_e((s['worst_level'] or 'ok').replace('_', ' '))}</td>"
-            ),
+            _Raw(section_cell(s)),
         ]
         for s in sections
     ]
