@@ -10,7 +10,7 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from trackvib.service import checks
+from trackvib.service import checks, solver_adapter
 from trackvib.service.models import CheckRow, StudyRow
 from trackvib.service.studies import views
 
@@ -47,6 +47,36 @@ def km(chainage_m: float) -> str:
     whole_km, rest = divmod(tenths, 10_000)
     text = f"{rest / 10:05.1f}" if rest % 10 else f"{rest // 10:03d}"
     return f"{sign}{whole_km}+{text}"
+
+
+def section_colour(sec: dict[str, Any]) -> str:
+    """A section band's fill: the level reached wherever one is (a partly covered section
+    too: its exceedance is real); else grey when not assessed (never the fine colour); else
+    the fine colour."""
+    if sec.get("worst_level"):
+        return LEVEL_COLOURS.get(sec["worst_level"], NOT_ASSESSED_COLOUR)
+    return LEVEL_COLOURS[None] if sec.get("assessed") else NOT_ASSESSED_COLOUR
+
+
+def section_cell(sec: dict[str, Any]) -> str:
+    """The worst-level cell of the sections table, coloured as ``section_colour``."""
+    level = sec.get("worst_level")
+    if level:
+        partly = "" if sec.get("assessed") else " (partly covered)"
+        return f'<td class="lv-{_e(level)}">{_e(level.replace("_", " "))}{partly}</td>'
+    return "<td>ok</td>" if sec.get("assessed") else '<td class="na">not assessed</td>'
+
+
+def unmeasured_text(study: StudyRow) -> str:
+    """Where the study's windows met no measured geometry, km+m, and what stood in there:
+    "11+955 - 12+000, 12+600 - 12+645 (beyond the recording: flat taper)"; "none" without."""
+    stretches = study.margins.get("unmeasured_stretches") or []
+    if not stretches:
+        return "none"
+    profile = study.margins.get("run_in_profile")
+    label = solver_adapter.run_in_profile_label(profile) if profile else "?"
+    where = ", ".join(f"{km(s['start_m'])} – {km(s['end_m'])}" for s in stretches)
+    return f"{where} (beyond the recording: {label})"
 
 
 def _e(v: Any) -> str:
@@ -253,7 +283,7 @@ def _strip(
 
     body: list[str] = []
     for sec in sections:
-        colour = LEVEL_COLOURS.get(sec["worst_level"]) if sec["assessed"] else NOT_ASSESSED_COLOUR
+        colour = section_colour(sec)
         body.append(
             f'<rect x="{px(sec["start_m"]):.1f}" y="{top}" '
             f'width="{max(px(sec["end_m"]) - px(sec["start_m"]), 0.5):.1f}" '
@@ -349,6 +379,7 @@ def render(session: Session, study: StudyRow) -> str:
             f"{study.margins.get('run_in_m', 0):.1f} m, "
             f"run-out {study.margins.get('run_out_m', 0):.1f} m",
         ],
+        *([["unmeasured", unmeasured_text(study)]] if study.recording_id else []),
         ["status", f"{study.status}" + (f": {study.error}" if study.error else "")],
         ["model", study.model_version or "?"],
     ]
@@ -373,12 +404,7 @@ def render(session: Session, study: StudyRow) -> str:
             s["label"],
             km(s["start_m"]),
             km(s["end_m"]),
-            _Raw('<td class="na">not assessed</td>')
-            if not s["assessed"]
-            else _Raw(
-                f'<td class="lv-{_e(s["worst_level"])}">'
-                f"{_e((s['worst_level'] or 'ok').replace('_', ' '))}</td>"
-            ),
+            _Raw(section_cell(s)),
         ]
         for s in sections
     ]
