@@ -3,7 +3,7 @@
 // rows from GET /studies/{id}/sections.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { sectionColumns, sectionRows, shownLevel } from '../js/state/studySections.js';
+import { sectionColumns, sectionRows, shownLevel, studyShownLevel } from '../js/state/studySections.js';
 import { quantityMap } from '../js/state/quantities.js';
 
 const served = quantityMap({
@@ -39,4 +39,13 @@ test('the shown level: a level reached shows also when partly covered; not asses
   assert.equal(shownLevel({ level: null, assessed: false }), 'not_assessed');
   assert.equal(shownLevel({ level: null, assessed: true }), 'ok');
   assert.equal(shownLevel(null), 'not_assessed');
+});
+
+test('a study is OK as a whole only when it succeeded and every section was assessed', () => {
+  assert.equal(studyShownLevel({ status: 'succeeded', worst_level: null, not_assessed: [] }), 'ok');
+  assert.equal(studyShownLevel({ status: 'succeeded', worst_level: null, not_assessed: ['A', 'B'] }), 'not_assessed');
+  assert.equal(studyShownLevel({ status: 'succeeded', worst_level: 'alert', not_assessed: ['A'] }), 'alert');
+  assert.equal(studyShownLevel({ status: 'failed', worst_level: null, not_assessed: [] }), 'not_assessed');
+  assert.equal(studyShownLevel({ status: 'cancelled', worst_level: null }), 'not_assessed');
+  assert.equal(studyShownLevel(null), 'not_assessed');
 });

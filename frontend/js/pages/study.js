@@ -7,7 +7,7 @@ import { studyFormView } from '../components/study/studyForm.js';
 import { studyProgress } from '../components/study/studyProgress.js';
 import { isStudyActive, unmeasuredText } from '../state/study.js';
 import { quantitiesOrEmpty } from '../catalog.js';
-import { sectionColumns, sectionRows, shownLevel } from '../state/studySections.js';
+import { sectionColumns, sectionRows, shownLevel, studyShownLevel } from '../state/studySections.js';
 
 export async function render(main, params) {
   return params.id === 'new' ? renderForm(main, params) : renderProgress(main, params.id);
@@ -112,7 +112,7 @@ async function renderProgress(main, id) {
       }, 'Delete') : null); // add(), not append(): a null child is no "null" text
     clear(result);
     if (!active) {
-      result.append(el('p', { 'data-testid': 'study-result' }, 'Worst level: ', levelBadge(s.worst_level),
+      result.append(el('p', { 'data-testid': 'study-result' }, 'Worst level: ', levelBadge(studyShownLevel(s)),
         s.not_assessed && s.not_assessed.length ? el('span.hint', ` · not assessed: ${s.not_assessed.join(', ')}`) : null,
         s.model_version ? el('span.hint', ` · model ${s.model_version}`) : null));
       const seq = ++drawSeq;

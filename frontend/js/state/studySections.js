@@ -32,3 +32,12 @@ export function shownLevel(row) {
   if (row && row.level) return row.level;
   return row && row.assessed ? 'ok' : NOT_ASSESSED;
 }
+
+/** The level a finished study is shown with as a whole: NOT_ASSESSED unless it succeeded; the
+ * worst level reached wherever one is; NOT_ASSESSED when no level was reached but some sections
+ * were not assessed (their values are not a pass); 'ok' only when every section was assessed. */
+export function studyShownLevel(study) {
+  if (!study || study.status !== 'succeeded') return NOT_ASSESSED;
+  if (study.worst_level) return study.worst_level;
+  return study.not_assessed && study.not_assessed.length ? NOT_ASSESSED : 'ok';
+}
