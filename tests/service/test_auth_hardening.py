@@ -339,3 +339,17 @@ def test_cli_and_api_accept_the_same_good_user_names(tmp_path, client, capsys):
         argv = ["users", "add", "--user", name, "--role", "viewer", "--database-url", url]
         assert cli.main(argv) == 0
     capsys.readouterr()
+
+
+def test_the_login_pool_works_again_after_the_lifespan_ran_once(make_client):
+    """The app's lifespan shuts the argon2 pool down; an app started again (a second test
+    client over the same app, as schemathesis' ASGI transport does) must verify logins, not
+    answer 500 "cannot schedule new futures after shutdown"."""
+    c = make_client()
+    r = c.post("/users", json={"name": "ada", "role": "viewer", "password": "correct-horse"})
+    assert r.status_code == 201, r.text
+    assert _login(c, "ada", "correct-horse").status_code == 200
+    c.__exit__(None, None, None)  # the lifespan ends: the pool is shut down
+    with TestClient(c.app, base_url=str(c.base_url)) as again:
+        assert _login(again, "ada", "correct-horse").status_code == 200
+        assert _login(again, "ada", "wrong-password").status_code == 401

@@ -63,19 +63,33 @@ def verify_login(password_hash: str | None, password: str) -> bool:
 
 class PasswordPool:
     """A bounded thread pool for the logins' argon2 verifications (``threads`` at most at
-    once; more logins wait in its queue, without holding any other thread)."""
+    once; more logins wait in its queue, without holding any other thread). Its threads start
+    with the first login after a start or a :meth:`shutdown`, so an app whose lifespan runs
+    again (a test client entered twice) gets a working pool."""
 
     def __init__(self, threads: int) -> None:
         self.threads = threads
-        self._executor = ThreadPoolExecutor(threads, thread_name_prefix=POOL_THREAD_PREFIX)
+        self._executor: ThreadPoolExecutor | None = None
+        self._lock = threading.Lock()
+
+    def _pool(self) -> ThreadPoolExecutor:
+        with self._lock:
+            if self._executor is None:
+                self._executor = ThreadPoolExecutor(
+                    self.threads, thread_name_prefix=POOL_THREAD_PREFIX
+                )
+            return self._executor
 
     async def verify_login(self, password_hash: str | None, password: str) -> bool:
         """:func:`verify_login` on the pool, awaited without blocking the event loop."""
-        future = self._executor.submit(verify_login, password_hash, password)
+        future = self._pool().submit(verify_login, password_hash, password)
         return await asyncio.wrap_future(future)
 
     def shutdown(self) -> None:
-        self._executor.shutdown(wait=False, cancel_futures=True)
+        with self._lock:
+            executor, self._executor = self._executor, None
+        if executor is not None:
+            executor.shutdown(wait=False, cancel_futures=True)
 
 
 def new_token() -> str:
