@@ -12,7 +12,6 @@ from pathlib import Path
 import pytest
 
 from .conftest import _tab, login
-from .loaded_tab import DEADLINE_MS
 from .test_dashboard import shot
 
 pytestmark = pytest.mark.browser
@@ -34,8 +33,6 @@ def test_the_page_follows_the_served_roles(browser, server):
         route.fulfill(status=200, content_type="application/json", body=json.dumps(changed))
 
     context, page = _tab(browser)
-    page.set_default_timeout(DEADLINE_MS)
-    page.default_timeout = DEADLINE_MS
     try:
         page.route("**/api/v1/auth/roles", serve_changed)
         login(page, server, "admin")
@@ -56,8 +53,6 @@ def test_the_page_follows_the_served_roles(browser, server):
     assert not page.console_log.errors, "\n".join(page.console_log.errors)
 
     context, page = _tab(browser)  # the service's own answer: the admin manages users
-    page.set_default_timeout(DEADLINE_MS)
-    page.default_timeout = DEADLINE_MS
     try:
         login(page, server, "admin")
         page.wait_for_selector("[data-testid=nav-users]", state="visible")
