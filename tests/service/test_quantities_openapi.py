@@ -87,7 +87,11 @@ def test_quantities_route_serves_the_registry(client):
         assert item["direction"] in ("above", "below")
         assert item["applies_to"] == spec.applies_to in checks.APPLIES_TO
     geometry = {i["name"] for i in body["items"] if i["applies_to"] == "geometry"}
-    assert geometry == {"longitudinal_level_d1_mm", "longitudinal_level_sd_mm"}
+    assert geometry == {
+        "longitudinal_level_d1_mm",
+        "longitudinal_level_sd_mm",
+        "profile_mco_62ft_mm",
+    }
 
 
 def test_limit_set_schema_and_defaults_follow_the_registry():

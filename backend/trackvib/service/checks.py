@@ -166,6 +166,16 @@ QUANTITIES: dict[str, QuantitySpec] = {
             "longitudinal level D1, standard deviation per 200 m",
             applies_to="geometry",
         ),
+        # 49 CFR 213.63: deviation from uniform profile on either rail at the mid-ordinate of
+        # a 62 ft chord (trackvib.geometry.mid_chord_offset), its largest magnitude
+        QuantitySpec(
+            "profile_mco_62ft_mm",
+            "max_mco_62ft_mm",
+            "mm",
+            "above",
+            "profile, mid-chord offset of a 62 ft (18.9 m) chord",
+            applies_to="geometry",
+        ),
     )
 }
 

@@ -212,11 +212,15 @@ def cmd_migrate(args: argparse.Namespace) -> int:
         return 0
     upgrade(settings.database_url, args.revision)
     if args.revision == "head":
-        from trackvib.service.limit_defaults import ensure_default_limit_set
+        from trackvib.service.limit_defaults import (
+            ensure_default_limit_set,
+            ensure_shipped_limit_sets,
+        )
 
         engine = make_engine(settings.database_url)
         with session_scope(make_sessionmaker(engine)) as s:
             ensure_default_limit_set(s, settings.default_limit_set)
+            ensure_shipped_limit_sets(s)
         engine.dispose()
     print(f"database {settings.database_url} at revision {args.revision}")
     return 0

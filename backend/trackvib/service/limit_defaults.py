@@ -74,3 +74,82 @@ def ensure_default_limit_set(session: Session, name: str = "default") -> LimitSe
             )
     session.flush()
     return row
+
+
+# ---- shipped limit sets whose every value has a public source -------------------------
+
+FRA_FILE = "data/fra_213_limits.json"
+
+
+def load_fra_table() -> dict[str, Any]:
+    """The 49 CFR 213.63 table row the ``fra-213-class-N`` sets are built from (inches)."""
+    text = resources.files("trackvib").joinpath(FRA_FILE).read_text("utf-8")
+    return json.loads(text)
+
+
+def fra_limit_sets() -> list[dict[str, Any]]:
+    """The limit sets ``fra-213-class-1`` .. ``fra-213-class-5``: the regulation's one limit
+    per class is the immediate-action level (stored in mm, 1 in = 25.4 mm exactly); the alert
+    and intervention levels are left unset (the regulation gives none). The EN 13848 geometry
+    quantities are switched off in these sets and no response quantity is checked."""
+    t = load_fra_table()
+    out = []
+    for cls, inches in t["limit_in_by_class"].items():
+        mm = round(float(inches) * float(t["mm_per_unit"]), 9)
+        rule = {
+            "mode": "fixed",
+            "immediate_action": mm,
+            "defined_in": t["unit"],
+            "source": f"{t['citation']}, class {cls}: {inches:g} in ({mm:g} mm)",
+            "recalled": False,
+            "note": "The regulation gives one limit per class: it is the immediate-action "
+            "level. Alert and intervention levels are left unset (no public source for them), "
+            "so they are not checked. The value checked is the largest |mid-chord offset| of "
+            "either rail (trackvib.geometry.mid_chord_offset, recordings stored dip-negative).",
+        }
+        off = {
+            "enabled": False,
+            "note": f"Not part of 49 CFR 213.63: not checked in {t['name_pattern']}".format(
+                cls=cls
+            ),
+        }
+        out.append(
+            {
+                "name": t["name_pattern"].format(cls=cls),
+                "description": f"US Track Safety Standards, 49 CFR 213.63, class {cls} track: "
+                f"deviation from uniform profile on either rail at the mid-ordinate of a 62 ft "
+                f"chord at most {inches:g} in ({mm:g} mm), the immediate-action level. Only "
+                "this quantity is checked; every value is the regulation's.",
+                "sources": [t["citation"], *t["urls"]],
+                "quantities": {
+                    t["quantity"]: rule,
+                    "longitudinal_level_d1_mm": dict(off),
+                    "longitudinal_level_sd_mm": dict(off),
+                },
+            }
+        )
+    return out
+
+
+def ensure_shipped_limit_sets(session: Session) -> list[LimitSetRow]:
+    """The shipped sets (``fra_limit_sets``), each created when no set of its name exists
+    (audited as made by "system"); an existing one is left as it is (an admin's edits kept)."""
+    rows = []
+    for data in fra_limit_sets():
+        row = session.scalar(select(LimitSetRow).where(LimitSetRow.name == data["name"]))
+        if row is None:
+            row = LimitSetRow(**data, is_default=False, version=1)
+            session.add(row)
+            audit.save_version(session, row, audit.SYSTEM)
+            audit.record(
+                session,
+                audit.SYSTEM,
+                "limit_set.create",
+                "limit_set",
+                data["name"],
+                after=audit.limit_set_state(row),
+                comment="shipped limit set (fra_213_limits.json)",
+            )
+        rows.append(row)
+    session.flush()
+    return rows

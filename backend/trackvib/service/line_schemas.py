@@ -159,6 +159,10 @@ class SectionQualityOut(BaseModel):
     to_m: float = Field(..., description="End of the stretch the recording covers, m")
     max_sd_mm: float | None
     max_isolated_mm: float | None
+    max_mco_62ft_mm: float | None = Field(
+        None, description="Largest |mid-chord offset| of a 62 ft chord, either rail, mm"
+    )
+    max_mco_62ft_at_m: float | None = Field(None, description="Where it is, m")
     level: AlertLevel | None
     assessed: bool = Field(..., description="The recording covers the whole section")
 

@@ -51,7 +51,7 @@ from trackvib.service.db import (
     storage_reason,
 )
 from trackvib.service.errors import RefusalError
-from trackvib.service.limit_defaults import ensure_default_limit_set
+from trackvib.service.limit_defaults import ensure_default_limit_set, ensure_shipped_limit_sets
 from trackvib.service.openapi import operation_id, publish_errors
 from trackvib.service.queue import JobQueue, make_queue
 from trackvib.service.security import install_security
@@ -207,6 +207,7 @@ def create_app(settings: Settings | None = None, queue: JobQueue | None = None) 
                 upgrade(settings.database_url)
             with session_scope(factory) as s:
                 ensure_default_limit_set(s, settings.default_limit_set)
+                ensure_shipped_limit_sets(s)
             if settings.auth:
                 dummy_hash()  # made now, not in the first unknown user's login
             queue.start()

@@ -14,6 +14,7 @@ from trackvib.geometry import (
     Profile,
     d1_filter,
     isolated_defects,
+    mid_chord_offset,
     sd_per_window,
     window_grid,
 )
@@ -26,6 +27,7 @@ from trackvib.service.models import AlertRow, RecordingProfileRow, RecordingRow
 WINDOW_M = 200.0  # the SD window of the contract (EN 13848-6 style fixed lengths)
 ISOLATED = "longitudinal_level_d1_mm"
 SD = "longitudinal_level_sd_mm"
+MCO = "profile_mco_62ft_mm"
 RAILS = {LEVEL: "left", LEVEL_RIGHT: "right"}
 
 
@@ -64,7 +66,7 @@ def quality(
     section's start; outside the sections, multiples of ``window_m`` from chainage 0), the
     same for every recording of the line."""
     rules, origin = geometry_rules(quantities)
-    direction = {n: QUANTITIES[n].direction for n in (ISOLATED, SD)}
+    direction = {n: QUANTITIES[n].direction for n in (ISOLATED, SD, MCO)}
     x = profile.chainage_m
     grid = window_grid(
         [(float(s["start_m"]), float(s["end_m"])) for s in sections],
@@ -76,7 +78,9 @@ def quality(
     sd_items: list[dict[str, Any]] = []
     defects: list[dict[str, Any]] = []
     d1: dict[str, np.ndarray] = {}
+    mco: dict[str, np.ndarray] = {}  # |mid-chord offset of a 62 ft chord| per rail, mm
     for col in profile.columns[1:]:
+        mco[col] = np.abs(mid_chord_offset(x, getattr(profile, col)))
         y_m = d1_filter(x, getattr(profile, col) / 1000.0)  # m, as trackvib.geometry works
         d1[col] = y_m * 1000.0
         for w in sd_per_window(x, y_m, windows=grid):
@@ -118,6 +122,8 @@ def quality(
                     "to_m": sec["end_m"],
                     "max_sd_mm": None,
                     "max_isolated_mm": None,
+                    "max_mco_62ft_mm": None,
+                    "max_mco_62ft_at_m": None,
                     "level": None,
                     "assessed": False,
                 }
@@ -126,8 +132,13 @@ def quality(
         sds = [w["sd_mm"] for w in sd_items if w["from_m"] < b and w["to_m"] > a]
         max_sd = max(sds) if sds else None
         max_iso = round(float(peak[inside].max()), 4)
+        max_mco, mco_at = _peak_mco(x, mco, inside)
         level = worst_level(
-            [level_of(max_sd, rules[SD], "above"), level_of(max_iso, rules[ISOLATED], "above")]
+            [
+                level_of(max_sd, rules[SD], direction[SD]),
+                level_of(max_iso, rules[ISOLATED], direction[ISOLATED]),
+                level_of(max_mco, rules[MCO], direction[MCO]),
+            ]
         )
         sec_items.append(
             {
@@ -136,6 +147,8 @@ def quality(
                 "to_m": b,
                 "max_sd_mm": max_sd,
                 "max_isolated_mm": max_iso,
+                "max_mco_62ft_mm": max_mco,
+                "max_mco_62ft_at_m": mco_at,
                 "level": level,
                 "assessed": a <= sec["start_m"] and b >= sec["end_m"],
             }
@@ -147,15 +160,31 @@ def quality(
         "from chainage 0",
         "limit_set": limit_set,
         "limit_set_version": limit_set_version,
-        "worst_level": worst_level([i["level"] for i in sd_items + defects]),
+        "worst_level": worst_level([i["level"] for i in sd_items + defects + sec_items]),
         "sd": sd_items,
         "isolated_defects": defects,
         "sections": sec_items,
         "rules": {n: {"rule": rules[n], "from": origin[n]} for n in rules},
+        "chord": "mid-chord offset of a 62 ft (18.8976 m) chord on the recorded level of "
+        "either rail, z(x) - (z(x - L/2) + z(x + L/2)) / 2, its magnitude (49 CFR 213.63; "
+        "trackvib.geometry.mid_chord_offset)",
         "filter": "EN 13848-1 D1 band 3-25 m: zero-phase 4th-order Butterworth band-pass, "
         "forward and backward (trackvib.geometry.d1_filter)",
     }
     return block, d1
+
+
+def _peak_mco(
+    x: np.ndarray, mco: dict[str, np.ndarray], inside: np.ndarray
+) -> tuple[float | None, float | None]:
+    """The largest |MCO| (mm) of either rail at the chainages ``inside`` and where (m); None
+    where no chord fits in the recording there."""
+    both = np.vstack([m[inside] for m in mco.values()])
+    if np.isnan(both).all():
+        return None, None
+    per_x = np.where(np.isnan(both), -1.0, both).max(axis=0)  # |MCO| >= 0; -1: no chord
+    k = int(np.argmax(per_x))
+    return round(float(per_x[k]), 4), float(x[inside][k])
 
 
 # ---- checks and alerts ----------------------------------------------------------------
@@ -186,13 +215,16 @@ def raise_recording_alerts(session: Session, row: RecordingRow) -> list[AlertRow
     for sec in q.get("sections") or []:
         result = {
             "id": sec["section_id"],
-            **{QUANTITIES[n].source: sec.get(QUANTITIES[n].source) for n in (ISOLATED, SD)},
+            **{q.source: sec.get(q.source) for q in quantities_for("geometry").values()},
             "assessed": sec.get("assessed", False),
             "covered_from_m": sec.get("from_m"),
             "covered_to_m": sec.get("to_m"),
         }
         for chk in checks.evaluate({}, [result], rules, applies_to="geometry"):
-            at = _worst_at(q, chk.quantity, sec["from_m"], sec["to_m"])
+            if chk.quantity == MCO:
+                at = sec.get("max_mco_62ft_at_m")
+            else:
+                at = _worst_at(q, chk.quantity, sec["from_m"], sec["to_m"])
             crow = crud.check_row(
                 chk, None, line_id=row.line_id, recording_id=row.id, chainage_m=at
             )

@@ -167,6 +167,12 @@ class QuantityLimit(BaseModel):
     source: str = Field("", max_length=2000)
     recalled: bool = False
     note: str = Field("", max_length=2000)
+    defined_in: Literal["in"] | None = Field(
+        None,
+        description="Unit the source defines the levels in when it is not the quantity's: the "
+        "levels are stored in the quantity's unit (SI), converted exactly (1 in = 25.4 mm); "
+        "the dashboard shows the source unit beside them",
+    )
 
 
 class QuantityOut(BaseModel):
