@@ -104,3 +104,24 @@ def test_class_4_immediate_action_on_a_cosine_dip(client, line, depth_mm):
         assert f"{limit_mm:.3g} mm" in a["message"]
     else:
         assert items == []
+
+
+def test_docs_table_of_the_fra_sets_is_the_regulation():
+    """docs/lines.md lists each set's immediate-action level in mm and inches: both agree with
+    the regulation's table (typed here) and with the shipped sets."""
+    import re
+    from fractions import Fraction
+    from pathlib import Path
+
+    from trackvib.service.limit_defaults import fra_limit_sets
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "lines.md").read_text("utf-8")
+    rows = re.findall(r"^\| `fra-213-class-(\d)` \| ([\d.]+) mm \| ([\d /]+) in \|$", text, re.M)
+    assert len(rows) == 5
+    shipped = {d["name"]: d["quantities"]["profile_mco_62ft_mm"] for d in fra_limit_sets()}
+    for cls, mm, inches in rows:
+        whole, _, frac = inches.partition(" ")
+        value_in = float(whole) + float(Fraction(frac or "0"))  # "2 3/4" -> 2.75
+        assert value_in == TABLE_IN[int(cls)]
+        assert float(mm) == pytest.approx(value_in * MM_PER_IN, abs=1e-9)
+        assert shipped[f"fra-213-class-{cls}"]["immediate_action"] == pytest.approx(float(mm))

@@ -5,6 +5,7 @@ import { add, el, clear, field, fmtTime, errorBox, reloadRoute, loading, toast, 
 import { loadQuantities } from '../catalog.js';
 import { can, needsRoleNote } from '../auth.js';
 import { historyRows, missingQuantities } from '../state/audit.js';
+import { inSourceUnit } from '../state/units.js';
 
 /** The service's quantities (GET /quantities) as the editor's rows. */
 export function editorQuantities(quantities) {
@@ -152,8 +153,11 @@ function editor(ls, creating, QUANTITIES) {
           'data-path': `quantities.${q.key}.${lv}`, 'data-testid': `ls-${q.key}-${lv}`, disabled: s.checked ? null : true, placeholder: 'not checked',
         });
         input.value = s[lv] === null || s[lv] === undefined ? '' : String(s[lv]);
-        input.addEventListener('input', () => { s[lv] = input.value.trim() === '' ? null : num(input.value); });
-        return el('td.lvl', el('div.field', el('div.row', { style: { gap: '4px', flexWrap: 'nowrap' } }, input, el('span.small.muted', unit))));
+        // a rule its source defines in inches: the inches beside the stored mm, e.g. "mm (2 in)"
+        const unitText = () => { const src = inSourceUnit(s[lv], unit, s.defined_in); return src ? `${unit} (${src})` : unit; };
+        const unitEl = el('span.small.muted', { 'data-testid': `ls-${q.key}-${lv}-unit` }, unitText());
+        input.addEventListener('input', () => { s[lv] = input.value.trim() === '' ? null : num(input.value); unitEl.textContent = unitText(); });
+        return el('td.lvl', el('div.field', el('div.row', { style: { gap: '4px', flexWrap: 'nowrap' } }, input, unitEl)));
       });
       const rule = el('td.small.rule');
       if (s.checked && s.mode === 'en14363') {
