@@ -95,6 +95,8 @@ def test_class_4_immediate_action_on_a_cosine_dip(client, line, depth_mm):
     assert sec["level"] == ("immediate_action" if expect_raised else None)
     assert q["worst_level"] == sec["level"]
     assert q["isolated_defects"] == []  # EN 13848 D1 is off in this set
+    assert q["isolated_checked"] is False
+    assert all(w["checked"] is False and w["level"] is None for w in q["sd"])
     items = client.get("/alerts", params={"line_id": LINE["id"]}).json()["items"]
     if expect_raised:
         (a,) = items

@@ -140,6 +140,9 @@ class SdWindowOut(BaseModel):
     to_m: float
     sd_mm: float
     level: AlertLevel | None
+    checked: bool = Field(
+        True, description="false: the limit set does not check the SD (its level is no OK)"
+    )
     rail: str = "left"
 
 

@@ -75,6 +75,7 @@ def quality(
         data_to_m=float(x[-1]),
     )
     threshold = _threshold_mm(rules[ISOLATED])
+    sd_checked = _threshold_mm(rules[SD]) is not None  # off or no level: "not checked"
     sd_items: list[dict[str, Any]] = []
     defects: list[dict[str, Any]] = []
     d1: dict[str, np.ndarray] = {}
@@ -91,6 +92,7 @@ def quality(
                     "to_m": w.to_m,
                     "sd_mm": round(sd_mm, 4),
                     "level": level_of(sd_mm, rules[SD], direction[SD]),
+                    "checked": sd_checked,
                     "rail": RAILS[col],
                 }
             )
@@ -163,6 +165,7 @@ def quality(
         "worst_level": worst_level([i["level"] for i in sd_items + defects + sec_items]),
         "sd": sd_items,
         "isolated_defects": defects,
+        "isolated_checked": threshold is not None,
         "sections": sec_items,
         "rules": {n: {"rule": rules[n], "from": origin[n]} for n in rules},
         "chord": "mid-chord offset of a 62 ft (18.8976 m) chord on the recorded level of "
