@@ -27,7 +27,8 @@ def _events(c, **params) -> list[dict[str, Any]]:
 def test_emptying_the_default_set_needs_allow_missing_and_is_audited(client):
     c = client
     before = c.get("/limit-sets/default").json()
-    names = list(before["quantities"])
+    # the quantities it checks (one switched off, enabled false, is no check to drop)
+    names = [q for q, r in before["quantities"].items() if r.get("enabled") is not False]
     assert len(names) >= 3
     # the probe: refused, nothing changed
     r = c.put("/limit-sets/default", json={"quantities": {}})

@@ -127,3 +127,19 @@ def test_docs_table_of_the_fra_sets_is_the_regulation():
         assert value_in == TABLE_IN[int(cls)]
         assert float(mm) == pytest.approx(value_in * MM_PER_IN, abs=1e-9)
         assert shipped[f"fra-213-class-{cls}"]["immediate_action"] == pytest.approx(float(mm))
+
+
+def test_a_new_set_may_leave_out_what_the_default_set_does_not_check(client):
+    """profile_mco_62ft_mm is off in the default set: a set without it drops no check, so it
+    needs no allow_missing (and one that lists it is not refused)."""
+    default = client.get("/limit-sets/default").json()["quantities"]
+    assert default["profile_mco_62ft_mm"]["enabled"] is False
+    kept = {k: v for k, v in default.items() if k != "profile_mco_62ft_mm"}
+    r = client.post("/limit-sets", json={"name": "no-mco", "quantities": kept})
+    assert r.status_code == 201, r.text
+    body = {"name": "no-mco-2", "quantities": kept, "allow_missing": ["profile_mco_62ft_mm"]}
+    assert client.post("/limit-sets", json=body).status_code == 201
+    # a quantity the default set does check still needs allow_missing
+    less = {k: v for k, v in kept.items() if k != "ballast_pressure_kPa"}
+    r = client.post("/limit-sets", json={"name": "no-ballast", "quantities": less})
+    assert r.status_code == 422 and "ballast_pressure_kPa" in r.text

@@ -39,12 +39,15 @@ def _get(session, name: str) -> LimitSetRow:
 
 
 def _quantities(session, body: LimitSetIn | LimitSetUpdate) -> dict:
-    """The body's quantities; 422 when they are empty or leave out a quantity of the default
-    set, unless ``allow_missing`` lists exactly the ones left out."""
+    """The body's quantities; 422 when they are empty or leave out a quantity the default set
+    checks, unless ``allow_missing`` lists exactly the ones left out."""
     quantities = body.quantities.model_dump(mode="json", exclude_none=True)
     default = crud.get_default_limit_set(session)
-    missing = [q for q in (default.quantities if default else {}) or {} if q not in quantities]
-    allowed = list(dict.fromkeys(body.allow_missing))
+    shipped = (default.quantities if default else {}) or {}
+    # a quantity the default set does not check (enabled false) is not dropped by leaving it out
+    off = {q for q, r in shipped.items() if isinstance(r, dict) and r.get("enabled") is False}
+    missing = [q for q in shipped if q not in quantities and q not in off]
+    allowed = [q for q in dict.fromkeys(body.allow_missing) if q not in off]
     if sorted(missing) == sorted(allowed) and (quantities or missing):
         return quantities
     if missing or not quantities:
