@@ -29,7 +29,8 @@ def _events(c, **params) -> list[dict[str, Any]]:
 def test_emptying_the_default_set_needs_allow_missing_and_is_audited(client):
     c = client
     before = c.get("/limit-sets/default").json()
-    names = list(before["quantities"])
+    # the quantities it checks (one switched off, enabled false, is no check to drop)
+    names = [q for q, r in before["quantities"].items() if r.get("enabled") is not False]
     assert len(names) >= 3
     # the probe: refused, nothing changed
     r = c.put("/limit-sets/default", json={"quantities": {}})
@@ -75,10 +76,13 @@ def test_dropping_one_default_quantity_from_a_new_set_needs_allow_missing(client
     # the whole default set, nothing missing: no allow_missing needed
     assert c.post("/limit-sets", json={"name": "full", "quantities": default}).status_code == 201
     created = _events(c, action="limit_set.create")
+    from trackvib.service.limit_defaults import fra_limit_sets
+
+    shipped = [("default", "system")] + [(d["name"], "system") for d in fra_limit_sets()]
     assert [(e["target_id"], e["user"]) for e in created] == [
         ("full", "admin"),
         ("no-ballast", "admin"),
-        ("default", "system"),
+        *reversed(shipped),
     ]  # newest first
     assert created[1]["before"] is None and dropped not in created[1]["after"]["quantities"]
     full = c.get("/limit-sets/full").json()

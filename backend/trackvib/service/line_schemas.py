@@ -140,6 +140,9 @@ class SdWindowOut(BaseModel):
     to_m: float
     sd_mm: float
     level: AlertLevel | None
+    checked: bool = Field(
+        True, description="false: the limit set does not check the SD (its level is no OK)"
+    )
     rail: str = "left"
 
 
@@ -159,6 +162,10 @@ class SectionQualityOut(BaseModel):
     to_m: float = Field(..., description="End of the stretch the recording covers, m")
     max_sd_mm: float | None
     max_isolated_mm: float | None
+    max_mco_62ft_mm: float | None = Field(
+        None, description="Largest |mid-chord offset| of a 62 ft chord, either rail, mm"
+    )
+    max_mco_62ft_at_m: float | None = Field(None, description="Where it is, m")
     level: AlertLevel | None
     assessed: bool = Field(..., description="The recording covers the whole section")
 
