@@ -69,6 +69,32 @@ def test_concurrent_claims_skip_the_locked_row(pg_url):
         engine.dispose()
 
 
+def test_recover_locks_and_requeues_an_expired_lease_on_postgresql(pg_url):
+    """The sweeper's recovery pass locks the running rows (FOR UPDATE OF jobs: the job's
+    scenario comes with an outer join, which PostgreSQL refuses to lock) and re-queues a job
+    whose lease ran out, leaving a live lease alone."""
+    from datetime import timedelta
+
+    engine = make_engine(pg_url)
+    factory = make_sessionmaker(engine)
+    try:
+        expired, live = _jobs(factory, 2)
+        with session_scope(factory) as s:
+            assert lifecycle.claim_next(s, "host:1") == expired
+            assert lifecycle.claim_next(s, "host:2") == live
+            s.get(lifecycle.JobRow, expired).lease_expires_at = lifecycle.utcnow() - timedelta(
+                seconds=1
+            )
+        with session_scope(factory) as s:
+            out = lifecycle.recover(s, "sweeper")
+        assert out["requeued"] == [expired], out
+        with session_scope(factory) as s:
+            assert s.get(lifecycle.JobRow, expired).status == lifecycle.JobStatus.QUEUED
+            assert s.get(lifecycle.JobRow, live).status == lifecycle.JobStatus.RUNNING
+    finally:
+        engine.dispose()
+
+
 def test_heartbeats_upsert_and_count_live_workers(pg_url):
     engine = make_engine(pg_url)
     factory = make_sessionmaker(engine)

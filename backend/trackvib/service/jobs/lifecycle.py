@@ -377,8 +377,12 @@ def recover(
     overwritten. Returns ids as :func:`requeue_running`."""
     now = utcnow()
     out: dict[str, list[int]] = {"requeued": [], "failed": [], "cancelled": []}
+    # OF jobs: the row's scenario is loaded with an outer join, whose nullable side
+    # PostgreSQL refuses to lock
     running = (
-        select(JobRow).where(JobRow.status == JobStatus.RUNNING).with_for_update(skip_locked=True)
+        select(JobRow)
+        .where(JobRow.status == JobStatus.RUNNING)
+        .with_for_update(skip_locked=True, of=JobRow)
     )
     for job in session.scalars(running).all():
         live = lease_live(job, now)
