@@ -98,10 +98,13 @@ async function route() {
 async function ensureUser() {
   if (!token()) { drawSession(); return false; }
   try {
+    if (currentUser() && servedRoles()) return true;
+    // who is logged in first: a refused token ends the session on this call (api.js)
+    const me = currentUser() ? null : await api.me();
     // the roles and the role each action needs: the service's list (GET /auth/roles), once
     if (!servedRoles()) setServedRoles(parseRoles(await api.authRoles()));
     if (currentUser()) return true;
-    const u = parseUser(await api.me(), servedRoles());
+    const u = parseUser(me, servedRoles());
     if (!u) throw new Error('GET /auth/me did not answer a user');
     setUser(u);
     return true;
