@@ -11,7 +11,11 @@ import sys
 
 import pytest
 
+from trackvib.service.limit_defaults import fra_limit_sets
+
 from .conftest import BACKEND, REPO
+
+SHIPPED = [d["name"] for d in fra_limit_sets()]  # installed by `migrate` after default
 
 TABLES = {
     "scenarios",
@@ -151,12 +155,15 @@ def test_migrate_command_installs_default_limit_set(tmp_path):
     r = _run([sys.executable, "-m", "trackvib.service", "migrate"], db)
     assert "head" in r.stdout
     with sqlite3.connect(db) as con:
-        assert con.execute("SELECT name, is_default FROM limit_sets").fetchall() == [("default", 1)]
-    with sqlite3.connect(db) as con:  # the default set is its version 1
-        assert con.execute("SELECT version FROM limit_sets").fetchall() == [(1,)]
-        assert con.execute("SELECT limit_set_name, version FROM limit_set_versions").fetchall() == [
-            ("default", 1)
-        ]
+        rows = con.execute("SELECT name, is_default FROM limit_sets ORDER BY id").fetchall()
+    # the default set, then the shipped sets (49 CFR 213.63), each its version 1
+    assert rows == [("default", 1), *((name, 0) for name in SHIPPED)]
+    with sqlite3.connect(db) as con:
+        assert con.execute("SELECT DISTINCT version FROM limit_sets").fetchall() == [(1,)]
+        versions = con.execute(
+            "SELECT limit_set_name, version FROM limit_set_versions ORDER BY id"
+        ).fetchall()
+    assert versions == [("default", 1), *((name, 1) for name in SHIPPED)]
     _run([sys.executable, "-m", "trackvib.service", "migrate"], db)  # idempotent
     _run([sys.executable, "-m", "trackvib.service", "migrate", "--downgrade", "base"], db)
     assert _tables(db) == set()
@@ -296,6 +303,7 @@ def test_every_migration_up_down_up(database, request, tmp_path):
     engine = create_engine(url)
     try:
         with engine.connect() as con:
-            assert con.execute(text("SELECT name FROM limit_sets")).scalars().all() == ["default"]
+            names = con.execute(text("SELECT name FROM limit_sets ORDER BY id")).scalars().all()
+            assert names == ["default", *SHIPPED]
     finally:
         engine.dispose()
