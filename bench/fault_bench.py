@@ -28,7 +28,6 @@ import argparse
 import contextlib
 import os
 import signal
-import socket
 import statistics
 import subprocess
 import sys
@@ -46,6 +45,10 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 BACKEND = REPO / "backend"
 sys.path.insert(0, str(BACKEND))
+sys.path.insert(0, str(REPO / "tests"))
+from auth_helpers import make_token  # noqa: E402
+from helpers import wait_for  # noqa: E402
+from infra import free_port  # noqa: E402
 
 # a few seconds of solver time (as tests/service/conftest.py long_scenario(2.0))
 JOB = {
@@ -62,46 +65,13 @@ DX = 0.25  # m between the large CSV's samples
 DEADLINE_S = 50.0  # the large CSV scenario stops probing after this (assumed)
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(what: str, predicate: Callable[[], Any], timeout: float = 60.0) -> Any:
-    deadline = time.monotonic() + timeout
-    while True:
-        value = predicate()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            raise RuntimeError(f"timed out waiting for {what}")
-        time.sleep(0.1)
-
-
-def admin_token(database_url: str) -> str:
-    """A new admin API token in the (migrated) database, as `trackvib token create` does."""
-    from trackvib.service.auth import store
-    from trackvib.service.db import make_engine, make_sessionmaker, session_scope
-    from trackvib.service.migrate import upgrade
-
-    upgrade(database_url)
-    engine = make_engine(database_url)
-    try:
-        with session_scope(make_sessionmaker(engine)) as s:
-            user = store.get_user(s, "bench") or store.create_user(s, "bench", "admin")
-            return store.create_token(s, user, "admin", "fault-bench")[1]
-    finally:
-        engine.dispose()
-
-
 @contextlib.contextmanager
 def server(db: Path, workers: int = 1, **env: str) -> Iterator[tuple[httpx.Client, int]]:
     """`trackvib serve` on ``db`` and a free port (its log next to the database's directory);
     yields a client of /api/v1 carrying an admin token and the server's pid. Stopped with
     SIGTERM at the end."""
     url = f"sqlite:///{db}"
-    token = admin_token(url)
+    token = make_token(url, "bench", "admin", "fault-bench")
     port = free_port()
     full_env = {
         **os.environ,
@@ -167,7 +137,7 @@ def outage_scenario(outage_s: float = 10.0, lease_s: float = 3.0) -> dict[str, A
             finally:
                 _chattr("-i", *files)
             back = time.monotonic()
-            with contextlib.suppress(RuntimeError):
+            with contextlib.suppress(AssertionError):  # helpers.wait_for's timeout
                 wait_for(
                     "the job to finish",
                     lambda: c.get(f"/jobs/{job['id']}").json()["status"] in FINAL,
