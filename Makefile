@@ -12,6 +12,11 @@ TEST_STAMP := $(VENV)/.installed-test
 NODE_BIN := node_modules/.bin
 NPM_STAMP := node_modules/.installed
 
+# Some machines set PYTHONDONTWRITEBYTECODE. Without bytecode every process compiles the package
+# again and pytest rewrites every test module's asserts on each run (collection 16 s instead of
+# 5.5 s per pytest process), so the recipes run without it.
+unexport PYTHONDONTWRITEBYTECODE
+
 .PHONY: run test test-fast lint format bench bench-cost bench-study install clean
 
 $(BIN)/python:
