@@ -13,6 +13,7 @@ page shows and the API holds. Screenshot: tests/artifacts/lines-calibration.png.
 
 from __future__ import annotations
 
+import json
 import re
 
 import numpy as np
@@ -135,6 +136,25 @@ def _check_traces(page, cal) -> None:
     assert traces[5]["x"] == pytest.approx(x) and traces[5]["y"] == pytest.approx(y)
 
 
+def _check_view_after_apply(page, line: dict) -> None:
+    """The line view's head and its sections show the version GET /lines/{id} now holds (the
+    view is drawn again after the apply; the calibration's result box stays)."""
+    page.wait_for_function(
+        "v => document.querySelector('[data-testid=line-view-sub]')"
+        "?.innerText.startsWith(`version ${v} · `)",
+        arg=line["version"],
+    )
+    sub = page.inner_text("[data-testid=line-view-sub]")
+    n = len(line["sections"])
+    assert sub == f"version {line['version']} · 0+000 – 0+300 · {n} sections", sub
+    assert page.is_visible("[data-testid=cal-applied]")
+    page.wait_for_selector("[data-testid=band-B]")
+    page.click("[data-testid=band-B]")
+    shown = json.loads(page.inner_text("[data-testid=section-panel-track]"))
+    held = next(s for s in line["sections"] if s["id"] == "B")["track"]
+    assert shown == held, (shown, held)
+
+
 def test_upload_calibrate_draw_and_apply_on_the_line_view(page, server, artifacts, tmp_path):
     r = server.api.post(
         "/lines",
@@ -192,6 +212,7 @@ def test_upload_calibrate_draw_and_apply_on_the_line_view(page, server, artifact
     )
 
     # confirmed: version 2 written, shown with its sections' values
+    assert page.inner_text("[data-testid=line-view-sub]").startswith("version 1 · ")
     page.click("[data-testid=cal-apply-confirm]")
     page.wait_for_selector("[data-testid=cal-applied]")
     head = page.inner_text("[data-testid=cal-applied] strong")
@@ -208,4 +229,5 @@ def test_upload_calibrate_draw_and_apply_on_the_line_view(page, server, artifact
         assert m and _mn(m.group(1)) == pytest.approx(want[sid], rel=1e-3), items
     href = page.get_attribute("[data-testid=cal-applied-open]", "href")
     assert href == f"#/lines/{LINE_ID}?version=2"
+    _check_view_after_apply(page, line)
     shot(page, "/tmp/shots/lines-calibration-page.png", full_page=True)

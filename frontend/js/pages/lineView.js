@@ -13,6 +13,7 @@ import { stripChart } from '../components/lines/stripChart.js';
 import { sectionPanel } from '../components/lines/sectionPanel.js';
 import { comparePanel } from '../components/lines/compareRecordings.js';
 import { calibrationPanels } from '../components/lines/calibration.js';
+import { onRecordingsChanged } from '../components/lines/recordings.js';
 import { lineMap } from '../components/lines/lineMap.js';
 import { viewChoices } from '../components/lines/viewChoices.js';
 import { bandList } from '../components/lines/bandList.js';
@@ -31,7 +32,7 @@ async function limitsFor(name, version) {
 /** The line, its recordings and the service's quantities and outputs; null (an error box
  * shown) when they cannot be read. */
 async function loadLine(main, id, version) {
-  main.appendChild(loading(`Loading line ${id}…`));
+  clear(main).appendChild(loading(`Loading line ${id}…`));
   try {
     const { outputs, quantities } = await quantitiesOrEmpty(); // the service's levels (limit lines), the outputs
     const [line, recs] = await Promise.all([api.line(id, version), api.recordings(id).then(items)]);
@@ -60,6 +61,7 @@ function pageHead(line) {
       el('h1', { 'data-testid': 'line-view-title' }, `Line ${line.id} — ${line.name}`),
       el(
         'div.sub',
+        { 'data-testid': 'line-view-sub' },
         `version ${line.version} · ${formatRange(line.start_m, line.end_m)} · ${(line.sections || []).length} sections`,
       ),
     ),
@@ -256,18 +258,18 @@ function drawStrips(chartDiv, view, bands, onBandClick) {
   });
 }
 
-export async function render(main, params) {
-  const loaded = await loadLine(main, params.id, params.version);
+/** The view of the line as the service holds it (its version from params, else the newest)
+ * drawn into `top`: head, choices, strip chart, map, bands, section box and the comparison.
+ * -> {line, stop}, or null (an error box shown) when the line cannot be read. */
+async function drawView(top, params) {
+  const loaded = await loadLine(top, params.id, params.version);
   if (!loaded) return null;
   const { line, recs, outputs, quantities } = loaded;
-  clear(main);
   const q = viewQuery(params, recs);
-  main.appendChild(pageHead(line));
   const choices = await viewChoices({ lineId: line.id, q, recs });
-  main.appendChild(choices.panel);
   const chartDiv = el('div.plot.strip-chart', { id: 'strip-chart', 'data-testid': 'strip-chart' });
   const sectionBox = el('div', { id: 'section-box' });
-  main.append(stripPanel(chartDiv), sectionBox);
+  clear(top).append(pageHead(line), choices.panel, stripPanel(chartDiv), sectionBox);
 
   const data = await loadStrips(q, recs, quantities);
   const bands = data.studySections
@@ -275,20 +277,67 @@ export async function render(main, params) {
     : bandsFromQuality(line.sections, data.quality);
   choices.note.textContent = bandNotes(q, data);
   const view = { line, q, outputs, sectionBox, data, map: null };
-  await mapPanel(main, view, bands, chartDiv.parentNode);
+  await mapPanel(top, view, bands, chartDiv.parentNode);
   const open = (sid) => openSection(view, sid);
-  const stop = drawStrips(chartDiv, view, bands, open);
+  const stopStrips = drawStrips(chartDiv, view, bands, open);
   // the band list as text too (not colour alone), each opening its section
-  main.insertBefore(bandList(bands, open), sectionBox);
+  top.insertBefore(bandList(bands, open), sectionBox);
   // two recordings of the line compared: what changed
-  // and the line's measurements and calibrations (issue 22)
   const cmpPanel = comparePanel({ lineId: line.id, recs });
-  const calPanels = calibrationPanels(line);
-  main.append(cmpPanel, calPanels);
+  top.append(cmpPanel);
   if (params.section) open(params.section);
-  return () => {
-    stop();
-    [cmpPanel, calPanels].forEach((p) => p.stop());
+  const stop = () => {
+    stopStrips();
+    cmpPanel.stop();
     if (view.map) view.map.stop();
+  };
+  return { line, stop };
+}
+
+/** The address `hash` without its ?version= (the view then shows the newest version). */
+function withoutVersion(hash) {
+  const [path, query = ''] = hash.split('?');
+  const p = new URLSearchParams(query);
+  p.delete('version');
+  const s = p.toString();
+  return s ? `${path}?${s}` : path;
+}
+
+export async function render(main, params) {
+  const top = el('div', { 'data-testid': 'line-view-top' });
+  clear(main).appendChild(top);
+  let shown = await drawView(top, params);
+  if (!shown) return null;
+  let stopped = false;
+  let seq = 0;
+  let query = { ...params };
+  /** The view drawn again from the service; the calibration panels below stay. */
+  const redraw = async () => {
+    const mine = ++seq;
+    if (shown) shown.stop();
+    shown = null;
+    top.style.minHeight = `${top.offsetHeight}px`; // the panels below keep their place meanwhile
+    const next = await drawView(top, query);
+    if (stopped || mine !== seq) return next && next.stop();
+    top.style.minHeight = '';
+    shown = next;
+  };
+  // a calibration applied wrote a new version: the view shows the newest (GET /lines/{id}; the
+  // address loses its ?version=)
+  const onApplied = () => {
+    query = { ...query, version: '' };
+    history.replaceState(null, '', withoutVersion(location.hash));
+    return redraw();
+  };
+  // a recording uploaded on the page (the calibration's chooser): the choices and strips know it
+  const unlisten = onRecordingsChanged(shown.line.id, redraw);
+  // the line's measurements and calibrations (issue 22)
+  const calPanels = calibrationPanels(shown.line, { onApplied });
+  main.append(calPanels);
+  return () => {
+    stopped = true;
+    unlisten();
+    if (shown) shown.stop();
+    calPanels.stop();
   };
 }

@@ -6,7 +6,7 @@ import { el, clear, errorBox, loading, reloadRoute, toast, levelBadge, statusBad
 import { can, needsRoleNote } from '../auth.js';
 import { lineList, versionsList, sectionsTable } from '../components/lines/lineList.js';
 import { lineEditor } from '../components/lines/lineEditor.js';
-import { recordingsPanel } from '../components/lines/recordings.js';
+import { recordingsPanel, recordingsChanged } from '../components/lines/recordings.js';
 import { qualityPanel } from '../components/lines/quality.js';
 import { formatRange } from '../state/chainage.js';
 
@@ -264,6 +264,7 @@ async function lineRecordings(main, { line, recs, params, limitSets, list }) {
         return;
       } // 409: a study uses it
       toast(`Recording ${r.id} deleted`);
+      recordingsChanged(line.id);
       history.replaceState(null, '', `#/lines?line=${encodeURIComponent(line.id)}`);
       reloadRoute();
     },

@@ -5,7 +5,8 @@
 // kind) along the chainage, an axle-box fit's soft spot (shaded, its centre ± 95 %, in words), a
 // strip of the fitted stiffness with its 95 % interval and the sections' value before the fit,
 // and "apply as new version": a dry run of the apply lists what changes (per section: now →
-// after), the confirmed apply writes the new line version, which is then shown.
+// after), the confirmed apply writes the new line version, which is then shown (and the line
+// view, told by onApplied, draws itself again from the service).
 import { api, items } from '../../api.js';
 import { el, field, clear, errorBox, progressBar, updateProgressBar, toast } from '../../ui.js';
 import { can } from '../../auth.js';
@@ -14,6 +15,7 @@ import { stripLayout, minMaxDecimate } from '../../state/strips.js';
 import { formatChainage, formatRange } from '../../state/chainage.js';
 import * as cal from '../../state/calibration.js';
 import { measurementsPanel } from './measurements.js';
+import { uploadForm, onRecordingsChanged } from './recordings.js';
 
 const POLL_MS = 1000;
 
@@ -127,11 +129,18 @@ function fitNotes(c, kind) {
 }
 
 /** The recording chooser: shown when the chosen measurement's kind needs a recording (the
- * service says which), listing the line's recordings that cover the measured stretch. */
-function recordingChooser() {
+ * service says which), listing the line's recordings that cover the measured stretch, with the
+ * recordings' own upload form (an upload signals the change: the list is read again). */
+function recordingChooser(lineId) {
   const rec = field({ type: 'select', label: 'Recording (rail profile)', testid: 'cal-recording', options: [] });
   const hint = el('p.hint', { 'data-testid': 'cal-recording-hint' });
-  const box = el('div.hidden', { 'data-testid': 'cal-recording-box' }, el('div.fields', rec), hint);
+  const upload = el(
+    'details',
+    { 'data-testid': 'cal-recording-upload' },
+    el('summary', 'Upload a recording of the line'),
+    uploadForm(lineId, () => {}),
+  );
+  const box = el('div.hidden', { 'data-testid': 'cal-recording-box' }, el('div.fields', rec), hint, upload);
   let all = [];
   box.input = rec.input;
   box.setRecordings = (list) => {
@@ -163,7 +172,7 @@ function startForm(lineId, kinds, onStarted) {
   const pF = field({ type: 'select', label: 'Parameter to fit', testid: 'cal-parameter', options: [] });
   const rF = field({ type: 'number', label: 'Resolution', unit: 'm', testid: 'cal-resolution', value: '10' });
   const sF = field({ type: 'checkbox', label: 'one segment per section', testid: 'cal-per-section' });
-  const recF = recordingChooser();
+  const recF = recordingChooser(lineId);
   const msg = el('div.field-error.hidden', { 'data-testid': 'cal-error' });
   const start = el('button.primary', { type: 'submit', 'data-testid': 'cal-start' }, 'Start calibration');
   let list = [];
@@ -263,7 +272,7 @@ async function showVersion(box, lineId, name, applied) {
 
 /** "Apply as new version…": a dry run lists the changes for a confirmation; confirmed, the
  * apply writes the version, shown below. */
-function applyBox(lineId, c) {
+function applyBox(lineId, c, onApplied) {
   const name = cal.fittedName(c);
   const box = el('div', { 'data-testid': 'cal-apply-box' });
   if (!can('submit')) return el('p.hint', 'Applying a calibration needs the engineer role.');
@@ -275,7 +284,7 @@ function applyBox(lineId, c) {
     clear(out);
     try {
       const preview = await api.applyCalibration(c.id, { split, dry_run: true });
-      out.appendChild(confirmBox(lineId, c, name, preview, out));
+      out.appendChild(confirmBox({ lineId, c, name, preview, out, onApplied }));
     } catch (err) {
       out.appendChild(errorBox(err, `Calibration ${c.id} cannot be applied`));
     }
@@ -284,7 +293,9 @@ function applyBox(lineId, c) {
   return box;
 }
 
-function confirmBox(lineId, c, name, preview, out) {
+/** The confirmation of the apply; confirmed, the version is written and shown in out, and
+ * onApplied(ApplyOut) tells the page (whose head and sections show the line) to read it again. */
+function confirmBox({ lineId, c, name, preview, out, onApplied }) {
   const yes = el(
     'button.primary',
     { type: 'button', 'data-testid': 'cal-apply-confirm' },
@@ -297,6 +308,7 @@ function confirmBox(lineId, c, name, preview, out) {
       const applied = await api.applyCalibration(c.id, { split: preview.split });
       toast(`Version ${applied.version} of line ${applied.line_id} written`);
       await showVersion(out, lineId, name, applied);
+      onApplied(applied);
     } catch (err) {
       out.replaceChildren(errorBox(err, `Calibration ${c.id} was not applied`));
     }
@@ -317,8 +329,9 @@ function confirmBox(lineId, c, name, preview, out) {
   );
 }
 
-/** Watches calibration `id`: polls it until it finishes, then draws it. view.stop() ends it. */
-function calibrationView(lineId, id, range, kinds, onStatus) {
+/** Watches calibration `id`: polls it until it finishes, then draws it (onApplied: applyBox).
+ * view.stop() ends it. */
+function calibrationView(lineId, id, { range, kinds, onStatus, onApplied }) {
   const status = el('div', { 'data-testid': 'cal-status' });
   const bar = progressBar(0, 'running', 'cal-progress');
   const notes = el('ul.hint', { 'data-testid': 'cal-notes' });
@@ -349,7 +362,7 @@ function calibrationView(lineId, id, range, kinds, onStatus) {
     if (!cal.hasFit(c) || !cal.fitCurves(c, kind)) return;
     await drawFit(chart, c, kind, range.from, range.to);
     view.dataset.drawn = String(c.id);
-    apply.replaceChildren(applyBox(lineId, c));
+    apply.replaceChildren(applyBox(lineId, c, onApplied));
   }
   poll();
   view.stop = () => {
@@ -361,7 +374,7 @@ function calibrationView(lineId, id, range, kinds, onStatus) {
 }
 
 /** The line's calibrations: choose one to show; a new one is shown as it starts. */
-function calibrationsPanel(line, kinds) {
+function calibrationsPanel(line, kinds, onApplied) {
   const range = { from: line.start_m ?? 0, to: line.end_m ?? 1000 };
   const pick = field({ type: 'select', label: 'Calibration', testid: 'cal-pick', options: [] });
   const holder = el('div');
@@ -373,7 +386,7 @@ function calibrationsPanel(line, kinds) {
   };
   const showCal = (id) => {
     if (view) view.stop();
-    view = id ? calibrationView(line.id, id, range, kinds, relabel) : null;
+    view = id ? calibrationView(line.id, id, { range, kinds, onStatus: relabel, onApplied }) : null;
     holder.replaceChildren(...(view ? [view] : [el('div.empty', 'No calibration of this line yet.')]));
   };
   pick.input.addEventListener('change', () => showCal(pick.input.value));
@@ -400,27 +413,38 @@ function calibrationsPanel(line, kinds) {
   return panel;
 }
 
-/** Measurements and calibrations of `line` (the line view's panels). box.stop() ends polling. */
-export function calibrationPanels(line) {
+/** Measurements and calibrations of `line` (the line view's panels); onApplied(ApplyOut) after
+ * a calibration wrote a new line version. The recordings are read again whenever they change
+ * (recordings.js signals it). box.stop() ends polling and listening. */
+export function calibrationPanels(line, { onApplied = () => {} } = {}) {
   const box = el('div', { 'data-testid': 'line-calibration' });
   let cals = null;
+  let unlisten = null;
+  let stopped = false;
   (async () => {
     try {
       const kinds = (await api.measurementKinds()).items;
-      const meas = measurementsPanel({ lineId: line.id, kinds, onUploaded: () => loadMeasurements() });
-      cals = calibrationsPanel(line, kinds);
       const loadMeasurements = async () => {
         const ms = items(await api.measurements(line.id));
         meas.setList(ms);
         cals.form.setMeasurements(ms);
       };
+      const reload = () => loadMeasurements().catch((err) => toast(err.message, true));
+      const meas = measurementsPanel({ lineId: line.id, kinds, onUploaded: reload, onDeleted: reload });
+      cals = calibrationsPanel(line, kinds, onApplied);
       const loadRecordings = async () => cals.form.setRecordings(items(await api.recordings(line.id)));
       box.append(meas, cals);
+      if (!stopped)
+        unlisten = onRecordingsChanged(line.id, () => loadRecordings().catch((err) => toast(err.message, true)));
       await Promise.all([loadMeasurements(), loadRecordings(), cals.refresh()]);
     } catch (err) {
       box.appendChild(errorBox(err, 'The measurements and calibrations could not be loaded'));
     }
   })();
-  box.stop = () => cals && cals.stop();
+  box.stop = () => {
+    stopped = true;
+    if (unlisten) unlisten();
+    if (cals) cals.stop();
+  };
   return box;
 }

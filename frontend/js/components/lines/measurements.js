@@ -13,10 +13,20 @@ const fieldsText = (f) =>
     .map(([k, v]) => `${k} ${typeof v === 'object' ? JSON.stringify(v) : v}`)
     .join(', ');
 
-/** The table of a line's measurements (newest first). */
-export function measurementsTable(list) {
+/** The row's delete button (for a role that may delete: GET /auth/roles), or null. */
+function deleteButton(m, onDelete) {
+  if (!onDelete || !can('submit')) return null;
+  return el(
+    'button.small.danger',
+    { type: 'button', 'data-testid': `measurement-delete-${m.id}`, onclick: () => onDelete(m) },
+    'Delete',
+  );
+}
+
+/** The table of a line's measurements (newest first); onDelete(m) behind each row's Delete. */
+export function measurementsTable(list, { onDelete } = {}) {
   if (!list.length) return el('div.empty', { 'data-testid': 'measurements-empty' }, 'No measurement on this line yet.');
-  const head = ['Id', 'Name', 'Kind', 'Measured on', 'Stretch', 'Samples', 'Fields', 'Line version', 'Uploaded'];
+  const head = ['Id', 'Name', 'Kind', 'Measured on', 'Stretch', 'Samples', 'Fields', 'Line version', 'Uploaded', ''];
   return el(
     'div.table-wrap',
     el(
@@ -44,6 +54,7 @@ export function measurementsTable(list) {
             el('td.small', fieldsText(m.fields) || '—'),
             el('td', `v${m.line_version}`),
             el('td.small', `${fmtTime(m.created_at)}${m.created_by ? ` by ${m.created_by}` : ''}`),
+            el('td', deleteButton(m, onDelete)),
           ),
         ),
       ),
@@ -139,9 +150,32 @@ export function measurementUpload(lineId, kinds, onUploaded) {
   return form;
 }
 
-/** The measurements panel: list and upload. panel.setList(list) redraws the list in place. */
-export function measurementsPanel({ lineId, kinds, onUploaded }) {
+/** Asks, then deletes measurement m (DELETE /measurements/{id}); the service's refusal (409:
+ * a calibration uses it) is shown in msg. -> whether it was deleted. */
+async function deleteMeasurement(m, msg) {
+  const text = `Delete measurement ${m.id} (${m.name}, ${m.kind}) and its data?`;
+  if (!window.confirm(text)) return false;
+  msg.textContent = '';
+  msg.classList.add('hidden');
+  try {
+    await api.deleteMeasurement(m.id);
+  } catch (err) {
+    msg.textContent = `Measurement ${m.id} was not deleted: ${err.message}`;
+    msg.classList.remove('hidden');
+    return false;
+  }
+  toast(`Measurement ${m.id} deleted`);
+  return true;
+}
+
+/** The measurements panel: list (each with its Delete) and upload. panel.setList(list) redraws
+ * the list in place; onUploaded(MeasurementOut) after an upload, onDeleted(m) after a delete. */
+export function measurementsPanel({ lineId, kinds, onUploaded, onDeleted }) {
   const box = el('div');
+  const msg = el('div.field-error.hidden', { role: 'alert', 'data-testid': 'meas-delete-error' });
+  const onDelete = async (m) => {
+    if (await deleteMeasurement(m, msg)) onDeleted(m);
+  };
   const panel = el(
     'div.panel',
     { 'data-testid': 'measurements-panel' },
@@ -150,11 +184,12 @@ export function measurementsPanel({ lineId, kinds, onUploaded }) {
       'p.hint',
       'Measured on the track (a loaded deflection under a known axle load, axle-box accelerations): what a calibration fits the support stiffness to.',
     ),
+    msg,
     box,
     el('h3', 'Upload a measurement'),
     measurementUpload(lineId, kinds, onUploaded),
   );
-  panel.setList = (items) => box.replaceChildren(measurementsTable(items));
+  panel.setList = (items) => box.replaceChildren(measurementsTable(items, { onDelete }));
   panel.setList([]);
   return panel;
 }

@@ -9,6 +9,23 @@ import { formatRange } from '../../state/chainage.js';
 import { errorKey } from '../../state/lines.js';
 import { can } from '../../auth.js';
 
+const CHANGED = 'trackvib:recordings-changed';
+
+/** Tell the page that line `lineId`'s recordings changed (one uploaded or deleted): every part
+ * listing them (e.g. the calibration's recording chooser) reads them again. */
+export function recordingsChanged(lineId) {
+  window.dispatchEvent(new CustomEvent(CHANGED, { detail: { lineId: String(lineId) } }));
+}
+
+/** Calls fn() whenever line `lineId`'s recordings change; -> the function that stops it. */
+export function onRecordingsChanged(lineId, fn) {
+  const listener = (e) => {
+    if (e.detail && e.detail.lineId === String(lineId)) fn();
+  };
+  window.addEventListener(CHANGED, listener);
+  return () => window.removeEventListener(CHANGED, listener);
+}
+
 export function recordingsTable(list, { lineId, selected, onDelete }) {
   if (!list.length) return el('div.empty', { 'data-testid': 'recordings-empty' }, 'No recording on this line yet.');
   return el(
@@ -209,6 +226,7 @@ async function submitUpload(up, lineId, onUploaded) {
     up.form.reset();
     dateF.input.value = day;
     signF.input.value = sign;
+    recordingsChanged(lineId);
     onUploaded(rec);
   } catch (err) {
     updateProgressBar(prog, 1, 'failed');

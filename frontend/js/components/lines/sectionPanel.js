@@ -66,6 +66,7 @@ function sectionFacts(section, quality, hasRecording) {
     el('dt', 'Track overrides'),
     el(
       'dd',
+      { 'data-testid': 'section-panel-track' },
       section.track && Object.keys(section.track).length
         ? el('code', JSON.stringify(section.track))
         : "none (the line's track)",
