@@ -5,9 +5,11 @@ spectrum per sample), through the real API.
 Prints the wall time on a `trackvib serve` with 2 embedded workers (SQLite), then on the
 Celery backend (`trackvib serve` with TRACKVIB_QUEUE=celery and 1, then 2 `trackvib worker`
 processes of concurrency 1, on a Redis and a PostgreSQL started for the run: tests/infra.py)
-and the speed-up from 1 to 2 Celery workers. Sharing one track assembly and factorisation
-between samples that differ only in the irregularity is not built yet (docs/study.md), so the
-time it would save is not measured: the line says so.
+and the speed-up from 1 to 2 Celery workers. Last, the time saved by sharing a window's
+prepared track (assembly, factors, compliance columns: solver/share.py) between samples that
+differ only in the irregularity: in this process, ``--sharing-samples`` samples of one window's
+model (FRA class 5 drawn anew per sample) run with the sharing off, then on; it prints the
+per-window set-up (wall and CPU) before and after, and checks the results are the same.
 
 A benchmark, not a test: run the full size on an idle machine. For a quick check of the script
 use ``--km 0.2 --samples 2 --moving-load`` (a 100 kN moving load instead of the coach).
@@ -15,6 +17,7 @@ use ``--km 0.2 --samples 2 --moving-load`` (a 100 kN moving load instead of the 
     python bench/probabilistic_bench.py [--km 2] [--samples 50] [--window-m 250]
         [--vehicle manchester-coach] [--speed-kmh 120] [--moving-load]
         [--embedded-workers 2] [--celery-workers 1 2] [--no-celery]
+        [--sharing-only] [--sharing-samples 6] [--sharing-model-m 434]
 """
 
 from __future__ import annotations
@@ -169,6 +172,70 @@ def report(what: str, res: dict) -> None:
           f"load {os.getloadavg()[0]:.2f}", flush=True)  # fmt: skip
 
 
+def window_scenario(args, seed: int) -> dict[str, Any]:
+    """One study window's model (a 250 m window and its margins: 434 m, README "A window that
+    moves with the train") as the solver runs it, FRA class 5 drawn with ``seed``."""
+    vehicle = ({"type": "moving_load", "loads_kN": [100.0]} if args.moving_load
+               else args.vehicle)  # fmt: skip
+    return {
+        "vehicle": vehicle,
+        "track": "zhai-2004",
+        "track_length_m": args.sharing_model_m,
+        "speed_kmh": args.speed_kmh,
+        "initial_state": "static_equilibrium",
+        "irregularity": {"spectrum": "fra-5", "seed": seed},
+    }
+
+
+def _solve(scenario: dict[str, Any]) -> tuple[Any, float, float]:
+    """The solver's raw run of ``scenario``, its wall and CPU time, s."""
+    from trackvib.solver.engine import run
+    from trackvib.solver.resolve import resolve
+    from trackvib.solver.scenario import parse_scenario
+    from trackvib.solver.simulate import build_excitation
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    res = resolve(parse_scenario(scenario))
+    raw = run(res, build_excitation(res))
+    return raw, time.perf_counter() - t0, time.process_time() - c0
+
+
+def sharing(args) -> None:
+    """Run ``--sharing-samples`` irregularity samples of one window with the sharing off, then
+    on; print the per-window set-up before and after and the time saved."""
+    import numpy as np
+
+    from trackvib.solver import share
+
+    n = args.sharing_samples
+    _solve(window_scenario(args, 0))  # load the compiled kernels first
+    rows, wheel = {}, {}
+    for on in (False, True):
+        share.set_sharing(on)
+        share.clear_cache()
+        runs = [_solve(window_scenario(args, k)) for k in range(1, n + 1)]
+        rows[on] = np.array([[r.setup_wall_s, r.setup_cpu_s, r.solve_wall_s, w, c]
+                             for r, w, c in runs])  # fmt: skip
+        wheel[on] = [r.wheel_force_N for r, _, _ in runs]
+    stats = share.cache_stats()
+    same = all(np.array_equal(a, b) for a, b in zip(wheel[False], wheel[True], strict=True))
+    off, on = rows[False], rows[True]
+    print(f"sharing, {n} samples of a {args.sharing_model_m:g} m window model, load "
+          f"{os.getloadavg()[0]:.2f}: set-up per window off {off[:, 0].mean():.3f} s wall, "
+          f"{off[:, 1].mean():.3f} s CPU; on, first sample {on[0, 0]:.3f} s wall / "
+          f"{on[0, 1]:.3f} s CPU, the others {on[1:, 0].mean():.3f} s wall / "
+          f"{on[1:, 1].mean():.3f} s CPU; solve {off[:, 2].mean():.2f} s per sample",
+          flush=True)  # fmt: skip
+    print(f"time saved by sharing the track between samples with the same track: set-up "
+          f"{off[:, 1].sum() - on[:, 1].sum():.2f} s CPU of {off[:, 1].sum():.2f} s "
+          f"({off[:, 0].sum() - on[:, 0].sum():.2f} s wall of {off[:, 0].sum():.2f} s); whole "
+          f"samples {off[:, 4].sum() - on[:, 4].sum():.2f} s CPU of {off[:, 4].sum():.2f} s "
+          f"({off[:, 3].sum() - on[:, 3].sum():.2f} s wall of {off[:, 3].sum():.2f} s, the "
+          f"solve's wall time varies with the load); wheel forces bit for bit the same: "
+          f"{'yes' if same else 'NO'}; store hits {stats['hits']}, "
+          f"{stats['bytes'] / 2**20:.1f} MB held", flush=True)  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--km", type=float, default=2.0, help="length of line studied, km")
@@ -180,7 +247,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--embedded-workers", type=int, default=2)
     ap.add_argument("--celery-workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--no-celery", action="store_true", help="the embedded run only")
+    ap.add_argument("--sharing-only", action="store_true", help="only the sharing figure")
+    ap.add_argument("--sharing-samples", type=int, default=6)
+    ap.add_argument("--sharing-model-m", type=float, default=434.0, help="one window's model")
     args = ap.parse_args(argv)
+    if args.sharing_only:
+        sharing(args)
+        return 0
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # a timeout stops the servers
     run = "a 100 kN moving load" if args.moving_load else args.vehicle
     print(f"{args.km:g} km, one run ({run} at {args.speed_kmh:g} km/h), {args.samples} samples "
@@ -204,10 +277,7 @@ def main(argv: list[str] | None = None) -> int:
             base = args.celery_workers[0]
             for n in args.celery_workers[1:]:
                 print(f"speed-up {base} -> {n} celery workers: {times[base] / times[n]:.2f}x")
-    print(
-        "time saved by sharing the track between samples with the same track: not measured "
-        "(the sharing is not built yet, docs/study.md)"
-    )
+    sharing(args)
     return 0
 
 

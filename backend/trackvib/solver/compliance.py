@@ -8,6 +8,7 @@ from collections.abc import Callable
 import numba
 import numpy as np
 
+from . import share
 from .kernel import Compliance
 from .model import Model
 from .skyline import SkylineFactor, back_substitute, forward_substitute
@@ -91,6 +92,63 @@ def _columns(first, ptr, a, dofs, cutoff):
     return firsts, lengths, values[:used].copy()
 
 
+def shared_columns(
+    factor: SkylineFactor,
+    dofs: np.ndarray,
+    n: int,
+    key: str | None,
+    progress: Callable[[float], None] | None = None,
+    offset: int = 0,
+):
+    """``inverse_columns``, with the columns already computed for the factor ``key``
+    (``share``: the factor's content key) taken from the shared store and only the others
+    solved. Each column is solved alone from its unit vector, so the result is bit for bit
+    ``inverse_columns``'s. A None key (or sharing off) solves them all."""
+    if key is None or not share.STORE.enabled:
+        return inverse_columns(factor, dofs, n, progress, offset)
+    dofs = np.asarray(dofs, dtype=np.int64)
+    stored = share.STORE.get("columns", key)
+    if stored is None:  # none solved yet: solve them all, keep a frozen copy
+        out = inverse_columns(factor, dofs, n, progress, offset)
+        _, firsts, ptr, values = out
+        order = np.argsort(dofs, kind="stable")
+        kept = (dofs[order], firsts[order], ptr[:-1][order], np.diff(ptr)[order], values.copy())
+        share.STORE.put("columns", key, share.freeze(kept), share.n_bytes(kept))
+        return out
+    have, firsts, starts, lengths, values = stored  # sorted by DOF
+    at = np.minimum(np.searchsorted(have, dofs), max(have.size - 1, 0))
+    missing = dofs[have[at] != dofs] if have.size else dofs
+    if missing.size:  # solve the others, add them to the store
+        _, m_first, m_ptr, m_values = inverse_columns(factor, missing, n, progress, offset)
+        merged = _merge(stored, missing, m_first, m_ptr, m_values)
+        share.STORE.put("columns", key, share.freeze(merged), share.n_bytes(merged))
+        have, firsts, starts, lengths, values = merged
+        at = np.searchsorted(have, dofs)
+    col_of_dof = -np.ones(n, dtype=np.int64)
+    col_of_dof[dofs] = np.arange(dofs.size)
+    if not dofs.size:
+        return col_of_dof, np.zeros(0, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(0)
+    ln = lengths[at]
+    ptr = np.concatenate([[0], np.cumsum(ln)]).astype(np.int64)
+    gather = np.repeat(starts[at] - ptr[:-1], ln) + np.arange(ptr[-1])
+    return col_of_dof, firsts[at].copy(), ptr, values[gather]
+
+
+def _merge(stored: tuple, dofs: np.ndarray, firsts: np.ndarray, ptr: np.ndarray, values):
+    """The stored columns (DOFs sorted, first rows, starts, lengths, values) with the columns
+    of ``dofs`` added (``inverse_columns``'s first rows, starts and values)."""
+    have, s_first, s_start, s_len, s_values = stored
+    all_dofs = np.concatenate([have, dofs])
+    order = np.argsort(all_dofs, kind="stable")
+    return (
+        all_dofs[order],
+        np.concatenate([s_first, firsts])[order],
+        np.concatenate([s_start, ptr[:-1] + s_values.size])[order],
+        np.concatenate([s_len, np.diff(ptr)])[order],
+        np.concatenate([s_values, values]),
+    )
+
+
 def nonlinear_dofs(model: Model) -> np.ndarray:
     """Track DOFs where a nonlinear force acts: under every Hertz wheel at any step, and the
     sleeper and ballast DOFs of the voided sleepers (sorted, unique)."""
@@ -106,7 +164,12 @@ def nonlinear_dofs(model: Model) -> np.ndarray:
 
 
 def track_compliance(
-    model: Model, factor: SkylineFactor, progress: Callable[[float], None] | None = None
+    model: Model,
+    factor: SkylineFactor,
+    progress: Callable[[float], None] | None = None,
+    key: str | None = None,
 ) -> Compliance:
-    """The kernel's compliance columns for ``model``."""
-    return Compliance(*inverse_columns(factor, nonlinear_dofs(model), model.track.n_dofs, progress))
+    """The kernel's compliance columns for ``model`` (``key``: the factor's, to share them:
+    ``shared_columns``)."""
+    n = model.track.n_dofs
+    return Compliance(*shared_columns(factor, nonlinear_dofs(model), n, key, progress))

@@ -11,8 +11,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 
+from . import share
 from .active import Segment, active_share, hold_force, moving_segments
-from .compliance import inverse_columns, track_compliance
+from .compliance import shared_columns, track_compliance
 from .errors import SolverError
 from .kernel import (
     ActiveRange,
@@ -156,7 +157,7 @@ def track_matrices(track: TrackModel, u_ref: np.ndarray, factor: SkylineFactor) 
         pattern.indptr.astype(np.int64),
         pattern.indices.astype(np.int64),
         interleave(on_pattern(M), on_pattern(C)),
-        np.ascontiguousarray(track.gravity_N),
+        np.array(track.gravity_N, dtype=float),  # a copy: the track may be shared (read-only)
         factor.first,
         factor.ptr,
         factor.values,
@@ -203,16 +204,22 @@ def sleeper_support(model: Model) -> SleeperSupport:
     sl_void = -np.ones(track.sleeper_x_m.size, dtype=np.int64)
     for i, v in enumerate(model.excitation.voids):
         sl_void[v.sleeper] = i
+    # copies: the track may be shared and read-only, and numba compiles read-only arrays anew
     return SleeperSupport(
         track.rail_w_dof[track.sleeper_node].astype(np.int64),
         track.sleeper_dof.astype(np.int64),
         track.ballast_dof.astype(np.int64),
-        track.pad_k,
-        track.pad_c,
-        track.ballast_k,
-        track.ballast_c,
-        track.subgrade_k,
-        track.subgrade_c,
+        *(
+            np.array(a, dtype=float)
+            for a in (
+                track.pad_k,
+                track.pad_c,
+                track.ballast_k,
+                track.ballast_c,
+                track.subgrade_k,
+                track.subgrade_c,
+            )
+        ),
         sl_void,
     )
 
@@ -243,10 +250,30 @@ def kernel_inputs(model: Model, progress: Callable[[float], None] | None = None)
     the compliance columns."""
     progress = progress or (lambda f: None)
     nm = run_constants(model)
-    factor = factorize(effective_matrix(model.track, nm))
+    key = factor_key(model, nm, "whole", 0, model.track.n_dofs)
+    factor = shared_factor(key, lambda: factorize(effective_matrix(model.track, nm)))
     progress(0.2)
-    comp = track_compliance(model, factor, lambda f: progress(0.2 + 0.8 * f))
+    comp = track_compliance(model, factor, lambda f: progress(0.2 + 0.8 * f), key)
     return _inputs(model, nm, factor, comp)
+
+
+def factor_key(model: Model, nm: NewmarkConstants, what: str, lo: int, hi: int) -> str | None:
+    """The content key of the effective matrix's factor of the DOFs ``lo:hi`` (``what``:
+    "whole" track or a segment's "block"): the track's key, the range and the Newmark
+    constants (None: the track has no key)."""
+    if model.track_key is None:
+        return None
+    return share.content_key("factor", model.track_key, what, lo, hi, tuple(nm))
+
+
+def shared_factor(key: str | None, make: Callable[[], SkylineFactor]) -> SkylineFactor:
+    """The factor ``key`` from the shared store (``share``), else ``make()``'s, stored. The
+    kernel gets its own writeable copy of a stored factor (numba compiles read-only arrays
+    as other types)."""
+    f = share.shared("factor", key, make)
+    if f.values.flags.writeable:
+        return f
+    return SkylineFactor(np.array(f.first), np.array(f.ptr), np.array(f.values))
 
 
 def run_constants(model: Model) -> NewmarkConstants:
@@ -306,7 +333,8 @@ def segment_inputs(
     columns)`` is called after the factorisation and every 256 compliance columns."""
     a = seg.active
     lo, hi = a.dof_lo, a.dof_hi
-    block = factorize(effective_block(model.track, whole.nm, lo, hi))
+    key = factor_key(model, whole.nm, "block", lo, hi)
+    block = shared_factor(key, lambda: factorize(effective_block(model.track, whole.nm, lo, hi)))
     if progress is not None:
         progress(0.0)
     track = model.track
@@ -319,7 +347,7 @@ def segment_inputs(
     vs = whole.voids.void_s[void_index]
     vb = whole.voids.void_b[void_index]
     dofs = np.unique(np.concatenate([contact, vs, vb[vb >= 0]])).astype(np.int64)
-    comp = Compliance(*inverse_columns(block, dofs, track.n_dofs, progress, offset=lo))
+    comp = Compliance(*shared_columns(block, dofs, track.n_dofs, key, progress, offset=lo))
     sl_void = -np.ones_like(whole.support.sl_void)
     for j, v in enumerate(void_index):
         sl_void[model.excitation.voids[v].sleeper] = j

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import share
 from .resolve import Resolved
 from .statics import static_track, stiffness_factor
 from .track import TrackModel, assemble_track
@@ -35,6 +36,8 @@ class Model:
     static_wheel_loads_N: np.ndarray
     # the stiffness's sparse LU factor, shared by the static solves (None: singular, or voids)
     static_factor: SuperLU | None = None
+    # the content key of the track's assembly (``share``: what its factors are shared by)
+    track_key: str | None = None
 
 
 def sections_of(x: np.ndarray, res: Resolved) -> np.ndarray:
@@ -58,15 +61,9 @@ def build_model(
     during the assembly and between the stages after it (where the caller may stop the run
     by raising: the assembly of a long track takes seconds)."""
     tick = tick or (lambda: None)
-    s = res.scenario
-    track = assemble_track(
-        s.track_length_m,
-        list(res.regions),
-        excitation.voids,
-        gravity=s.track_gravity,
-        stiffness_factor=excitation.stiffness_factor,
-        support_factors=excitation.support_factors,
-        tick=tick,
+    key = track_key(res, excitation)
+    track, factor, u_shared = share.shared(
+        "track", key, lambda: _prepared_track(res, excitation, tick)
     )
     tick()
     t_all = res.step_times_s()
@@ -74,13 +71,7 @@ def build_model(
     x_lead = x_wheels[:, 0] + res.vehicle.wheel_offset_m[0]
     c_dofs, c_N = track.locate(x_wheels)
     tick()
-    static = s.track_gravity or s.initial_state == "static_equilibrium"
-    factor = stiffness_factor(track.stiffness) if static and not track.voids else None
-    u_ref = (
-        static_track(track, track.gravity_N, factor=factor)[0]
-        if s.track_gravity
-        else np.zeros(track.n_dofs)
-    )
+    u_ref = np.array(u_shared)  # the kernel's own (writeable) copy
     tick()
     return Model(
         res,
@@ -95,4 +86,47 @@ def build_model(
         u_ref,
         res.vehicle.static_wheel_loads_N(),
         factor,
+        key,
     )
+
+
+def track_key(res: Resolved, excitation: Excitation) -> str:
+    """The content key of everything the track's assembly, its static factor and its
+    self-weight solution depend on (``share.content_key``): not the vehicle, not the
+    irregularity."""
+    s = res.scenario
+    return share.content_key(
+        "track",
+        s.track_length_m,
+        tuple(res.regions),
+        tuple(excitation.voids),
+        bool(s.track_gravity),
+        s.initial_state,
+        excitation.stiffness_factor,
+        excitation.support_factors,
+    )
+
+
+def _prepared_track(
+    res: Resolved, excitation: Excitation, tick: Callable[[], None]
+) -> tuple[TrackModel, SuperLU | None, np.ndarray]:
+    """Assemble the track; its stiffness's factor where a static solve needs it (None:
+    singular, or voids) and its displacements under its own weight (zeros without gravity)."""
+    s = res.scenario
+    track = assemble_track(
+        s.track_length_m,
+        list(res.regions),
+        excitation.voids,
+        gravity=s.track_gravity,
+        stiffness_factor=excitation.stiffness_factor,
+        support_factors=excitation.support_factors,
+        tick=tick,
+    )
+    static = s.track_gravity or s.initial_state == "static_equilibrium"
+    factor = stiffness_factor(track.stiffness) if static and not track.voids else None
+    u_ref = (
+        static_track(track, track.gravity_N, factor=factor)[0]
+        if s.track_gravity
+        else np.zeros(track.n_dofs)
+    )
+    return track, factor, u_ref

@@ -358,33 +358,37 @@ def store(
     session.flush()
     windows = {w.index: w for w in planned.plan.windows}
     variability = None if body.variability is None else body.variability.model_dump()
-    for k in planned.samples:
+    # window-major: the jobs that share a window (its runs, its samples) follow one another
+    # in the queue, so a worker running them in turn reuses the window's prepared track
+    # (solver/share.py); the study's job list is still served run by run (views._jobs)
+    for (w, r), (scenario, cost), k in job_order(planned):
         seed = planned.seeds[k]
-        for (w, r), (scenario, cost) in sorted(
-            planned.scenarios.items(), key=lambda kv: kv[0][::-1]
-        ):
-            if seed is not None and variability is not None:
-                try:
-                    scenario = solver_adapter.sample_scenario(
-                        scenario, windows[w], variability, seed
-                    )
-                except solver_adapter.ScenarioInvalidError as err:
-                    raise _invalid(err, ["body", "variability"]) from err
-            sample = "" if k == 0 else f" sample {k}"
-            create_job(
-                session,
-                scenario=scenario,
-                cost=cost,
-                limit_set=limit_set,
-                label=f"study {study.id} window {w + 1}/{len(windows)} run {r + 1}{sample}",
-                max_attempts=settings.max_attempts,
-                submitted_by=submitted_by,
-                study=(study.id, w, r),
-                held=True,
-                sample=k,
-            )
+        if seed is not None and variability is not None:
+            try:
+                scenario = solver_adapter.sample_scenario(scenario, windows[w], variability, seed)
+            except solver_adapter.ScenarioInvalidError as err:
+                raise _invalid(err, ["body", "variability"]) from err
+        sample = "" if k == 0 else f" sample {k}"
+        create_job(
+            session,
+            scenario=scenario,
+            cost=cost,
+            limit_set=limit_set,
+            label=f"study {study.id} window {w + 1}/{len(windows)} run {r + 1}{sample}",
+            max_attempts=settings.max_attempts,
+            submitted_by=submitted_by,
+            study=(study.id, w, r),
+            held=True,
+            sample=k,
+        )
     session.flush()
     return study
+
+
+def job_order(planned: Planned) -> list[tuple[tuple[int, int], tuple[dict, dict], int]]:
+    """The study's window jobs in queue order, ((window, run), (scenario, cost), sample):
+    window by window, then run, then sample."""
+    return [(wr, sc, k) for wr, sc in sorted(planned.scenarios.items()) for k in planned.samples]
 
 
 def variability_record(body: StudyCreate, planned: Planned) -> dict[str, Any] | None:

@@ -23,8 +23,11 @@ ENVELOPES: dict[str, tuple[str, str]] = {
 
 
 def _jobs(session: Session, study_id: int) -> list[JobRow]:
+    """A study's window jobs sample by sample, run by run, window by window (the queue holds
+    them window by window: create.job_order)."""
+    order = (JobRow.sample_index, JobRow.run_index, JobRow.window_index, JobRow.id)
     return list(
-        session.scalars(select(JobRow).where(JobRow.study_id == study_id).order_by(JobRow.id)).all()
+        session.scalars(select(JobRow).where(JobRow.study_id == study_id).order_by(*order)).all()
     )
 
 
