@@ -149,3 +149,15 @@ def test_columns_solved_in_other_sets_are_the_same_bit_for_bit(store):
             assert a.dtype == b.dtype and np.array_equal(a, b) and b.flags.writeable
     stats = share.cache_stats()
     assert stats["misses"]["columns"] == 1 and stats["hits"]["columns"] == 4
+
+
+def test_a_full_store_drops_columns_before_the_track():
+    """A run's segments are stored after its track: when they fill the store, the track (which
+    the window's next run shares) stays and the oldest columns go."""
+    s = share.PreparedStore(max_bytes=1000, max_entries=10)
+    s.put("track", "t", "a track", 300)
+    s.put("factor", "f", "a factor", 300)
+    for i in range(3):
+        s.put("columns", str(i), "columns", 300)
+    assert s.get("track", "t") == "a track" and s.get("factor", "f") == "a factor"
+    assert s.get("columns", "0") is None and s.get("columns", "2") == "columns"

@@ -31,6 +31,8 @@ import scipy.sparse as sp
 # (service/core/queue/worker.py)
 MAX_BYTES = 128 * 2**20
 MAX_ENTRIES = 256
+# the kinds evicted first when the store is full
+EVICTION_ORDER = ("columns", "factor", "track")
 
 
 class PreparedStore:
@@ -72,8 +74,17 @@ class PreparedStore:
             self._items[(kind, key)] = (value, n_bytes)
             self._bytes += n_bytes
             while self._bytes > self.max_bytes or len(self._items) > self.max_entries:
-                _, (_, size) = self._items.popitem(last=False)
-                self._bytes -= size
+                self._evict_one()
+
+    def _evict_one(self) -> None:
+        """Drop the least recently used piece of the cheapest kind held (columns before
+        factors before tracks: a run's own segments fill the store after its track, which the
+        window's next run, of another vehicle or speed, still shares). Under the lock."""
+        held = {kind for kind, _ in self._items}
+        kind = next((k for k in EVICTION_ORDER if k in held), None)
+        key = next(k for k in self._items if kind is None or k[0] == kind)
+        _, size = self._items.pop(key)
+        self._bytes -= size
 
     def stats(self) -> dict[str, Any]:
         """Hits and misses per kind, entries and bytes held."""
