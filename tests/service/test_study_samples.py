@@ -170,3 +170,19 @@ def test_limit_set_exceedance_probability_is_versioned_with_an_assumed_default(l
     ).json()
     assert st["variability"]["exceedance_probability"] == 0.1
     assert st["variability"]["exceedance_probability_assumed"] is False
+
+
+def test_a_studys_jobs_are_queued_window_by_window_and_listed_sample_by_sample(line_client):
+    """The queue takes a window's samples one after another (a worker then reuses the
+    window's prepared track: solver/share.py); the study still lists its jobs by sample."""
+    c = line_client
+    body = _study(samples=2, irregularity={"spectrum": "fra-5", "seed": 4},
+                  variability={"irregularity": "resample", "seed": 5})  # fmt: skip
+    r = c.post("/studies", json=body)
+    assert r.status_code == 202, r.text
+    st = r.json()
+    jobs = c.get("/jobs", params={"study_id": st["id"], "limit": 100}).json()["items"]
+    queued = [j["label"] for j in sorted(jobs, key=lambda j: j["id"])]
+    windows = [label.split("window ")[1].split("/")[0] for label in queued]
+    assert windows == ["1", "1", "1", "2", "2", "2"], queued
+    assert [w["sample"] for w in st["windows"]] == [0, 0, 1, 1, 2, 2]
