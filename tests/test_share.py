@@ -25,7 +25,7 @@ CASE = {
     "track_length_m": 250.0,
     "speed_kmh": 120.0,
     "duration_s": 1.0,
-    "time_step_s": 2e-4,
+    "time_step_s": 2.5e-4,
     "initial_state": "static_equilibrium",
     "irregularity": {"spectrum": "fra-5", "seed": 1},
     "monitored_points_m": [60.0],
@@ -161,3 +161,18 @@ def test_a_full_store_drops_columns_before_the_track():
         s.put("columns", str(i), "columns", 300)
     assert s.get("track", "t") == "a track" and s.get("factor", "f") == "a factor"
     assert s.get("columns", "0") is None and s.get("columns", "2") == "columns"
+
+
+def test_the_whole_track_shares_its_factor_and_columns_too(store):
+    """Without the moving window (the whole track integrated) the second sample takes the
+    whole track's factor and compliance columns from the store, bit for bit."""
+    whole = {"track_length_m": 60.0, "duration_s": 0.1, "solver": {"moving_window": "off"}}
+    scenarios = [_sample(1, **whole), _sample(2, **whole)]
+    share.set_sharing(False)
+    unshared = [_result(s) for s in scenarios]
+    share.set_sharing(True)
+    shared = [_result(s) for s in scenarios]
+    stats = share.cache_stats()
+    assert stats["hits"] == {"track": 1, "factor": 1, "columns": 1}
+    assert stats["misses"] == {"track": 1, "factor": 1, "columns": 1}
+    assert shared == unshared
