@@ -140,3 +140,25 @@ def coverage_repro(prefix: str = "") -> dict:
         ],
         "defects": [{"type": "rail_dip", "position_m": 145, "length_m": 1.0, "depth_mm": 3}],
     }
+
+
+_OPENAPI: list[dict[str, Any]] = []  # the document the first app of this process built
+
+
+def share_openapi(app) -> None:
+    """Let ``app`` serve (a copy of) the OpenAPI document the first app of this test process
+    built, instead of building its own: FastAPI and pydantic walk every route and model for it,
+    ~1.5 s of CPU per app. Sound because the document depends on the code alone: the routes
+    are the module-level routers of ``api/router.py`` and no setting changes a route or a
+    model (compared for the settings the tests vary on 2026-12-21: body limits, allowed hosts,
+    CORS origins, auth off). The app still serves it through its own /openapi.json route."""
+    build = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is None:
+            if not _OPENAPI:
+                _OPENAPI.append(copy.deepcopy(build()))
+            app.openapi_schema = copy.deepcopy(_OPENAPI[0])
+        return app.openapi_schema
+
+    app.openapi = openapi

@@ -14,6 +14,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from auth_helpers import bearer, make_token
+from helpers import share_openapi
 from trackvib import simulate
 from trackvib.service.core.migrate import upgrade
 from trackvib.service.core.settings import Settings
@@ -137,6 +138,7 @@ def client(tmp_path_factory):
     url = f"sqlite:///{tmp_path_factory.mktemp('outputs') / 'o.db'}"
     upgrade(url)
     app = create_app(Settings(database_url=url, workers=0, auto_migrate=False))
+    share_openapi(app)
     with TestClient(app, headers=bearer(make_token(url, "viewer", "viewer"))) as c:
         yield c
 

@@ -35,7 +35,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from auth_helpers import bearer, make_token
-from helpers import wait_for
+from helpers import share_openapi, wait_for
 from infra import require_e2e
 
 REPO = Path(__file__).resolve().parents[2]
@@ -372,6 +372,38 @@ def viewer_token(migrated_db) -> str:
     return ROLE_TOKENS["viewer"]
 
 
+def _new_client(
+    stack: contextlib.ExitStack,
+    migrated_db: Path,
+    db: Path,
+    request,
+    token: str | None = "admin",
+    **overrides: Any,
+) -> TestClient:
+    """The app in-process on ``db``, a fresh copy of the migrated template (see
+    ``make_client``), entered in ``stack`` (its lifespan runs)."""
+    from trackvib.service.core.settings import Settings
+    from trackvib.service.main import create_app
+
+    url = f"sqlite:///{db}"
+    if PG_TEMPLATE:
+        url = request.getfixturevalue("postgres_server").create_database(
+            "client", template=PG_TEMPLATE[0]
+        )
+    for suffix in ("", "-wal", "-shm"):
+        src = migrated_db.with_name(migrated_db.name + suffix)
+        if src.exists() and not PG_TEMPLATE:
+            shutil.copy(src, db.with_name(db.name + suffix))
+    fields = {"workers": 0, "auto_migrate": False, **overrides}
+    app = create_app(Settings(database_url=url, **fields))
+    share_openapi(app)
+    token = ROLE_TOKENS.get(token, token) if token else None
+    headers = bearer(token) if token else None
+    client = TestClient(app, base_url=ROOT_URL + "/api/v1", headers=headers)
+    client.database_url = url
+    return stack.enter_context(client)  # runs the lifespan
+
+
 @pytest.fixture
 def make_client(migrated_db, tmp_path, request) -> Iterator[Callable[..., TestClient]]:
     """``make_client(**settings)``: the app in-process on a fresh copy of the migrated database,
@@ -379,32 +411,41 @@ def make_client(migrated_db, tmp_path, request) -> Iterator[Callable[..., TestCl
     are relative to /api/v1 like ``service.client``'s and send a token: ``token`` is a role
     name (that role's template token, default admin), a token, or None for none. Closed
     (lifespan ended) at teardown."""
-    from trackvib.service.core.settings import Settings
-    from trackvib.service.main import create_app
-
     counter = itertools.count()
     with contextlib.ExitStack() as stack:
 
         def make(token: str | None = "admin", **overrides: Any) -> TestClient:
             db = tmp_path / f"client-{next(counter)}.db"
-            url = f"sqlite:///{db}"
-            if PG_TEMPLATE:
-                url = request.getfixturevalue("postgres_server").create_database(
-                    "client", template=PG_TEMPLATE[0]
-                )
-            for suffix in ("", "-wal", "-shm"):
-                src = migrated_db.with_name(migrated_db.name + suffix)
-                if src.exists() and not PG_TEMPLATE:
-                    shutil.copy(src, db.with_name(db.name + suffix))
-            fields = {"workers": 0, "auto_migrate": False, **overrides}
-            app = create_app(Settings(database_url=url, **fields))
-            token = ROLE_TOKENS.get(token, token) if token else None
-            headers = bearer(token) if token else None
-            client = TestClient(app, base_url=ROOT_URL + "/api/v1", headers=headers)
-            client.database_url = url
-            return stack.enter_context(client)  # runs the lifespan
+            return _new_client(stack, migrated_db, db, request, token, **overrides)
 
         yield make
+
+
+@pytest.fixture(scope="module")
+def make_module_client(
+    migrated_db, tmp_path_factory, request
+) -> Iterator[Callable[..., TestClient]]:
+    """``make_client`` for a whole module: each client made is one app and database shared by
+    the module's tests that use it, for tests that write nothing to it (refusals, 422s that
+    must store nothing) beyond what the module's fixture put there once. They then do not each
+    pay for a new app (FastAPI builds an app's route state on its first requests: ~0.1-0.3 s
+    of CPU each). A test that writes uses ``client`` / ``make_client``."""
+    directory = tmp_path_factory.mktemp("module-client")
+    counter = itertools.count()
+    with contextlib.ExitStack() as stack:
+
+        def make(token: str | None = "admin", **overrides: Any) -> TestClient:
+            db = directory / f"client-{next(counter)}.db"
+            return _new_client(stack, migrated_db, db, request, token, **overrides)
+
+        yield make
+
+
+@pytest.fixture(scope="module")
+def module_client(make_module_client) -> TestClient:
+    """One admin client (no workers) for the module's tests that write nothing to it (see
+    ``make_module_client``)."""
+    return make_module_client()
 
 
 @pytest.fixture

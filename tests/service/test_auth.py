@@ -84,8 +84,8 @@ def test_every_api_route_but_health_and_login_needs_a_token(make_client):
         ("GET", "/auth/me"),
     ],
 )
-def test_missing_token_gets_401_in_the_error_shape(make_client, method, path):
-    c = make_client(token=None)
+def test_missing_token_gets_401_in_the_error_shape(make_module_client, method, path):
+    c = make_module_client(token=None)  # each case its own app: nothing is written
     _assert_401(c.request(method, path), "not_authenticated")
     assert c.get("/health").status_code == 200  # health needs none
 

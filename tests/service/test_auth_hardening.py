@@ -319,8 +319,8 @@ BAD_NAMES = ["<img src=x onerror=alert(1)>", "a b", "-leading-dash", "x" * 101, 
 
 
 @pytest.mark.parametrize("name", BAD_NAMES)
-def test_cli_and_api_refuse_the_same_bad_user_names(name, tmp_path, client, capsys):
-    r = client.post("/users", json={"name": name, "role": "viewer"})
+def test_cli_and_api_refuse_the_same_bad_user_names(name, tmp_path, module_client, capsys):
+    r = module_client.post("/users", json={"name": name, "role": "viewer"})  # 422: no write
     assert r.status_code == 422 and r.json()["detail"][0]["loc"][-1] == "name", r.text
     url = f"sqlite:///{tmp_path / 'cli.db'}"
     user = f"--user={name}"  # one argv item also for a name that starts with a dash

@@ -40,7 +40,8 @@ def test_validate_returns_normalised_scenario_and_cost(client):
         ({k: v for k, v in QUICK.items() if k != "vehicle"}, "vehicle", "required"),
     ],
 )
-def test_invalid_scenarios_give_field_level_reasons(client, scenario, loc_part, msg_part):
+def test_invalid_scenarios_give_field_level_reasons(module_client, scenario, loc_part, msg_part):
+    client = module_client  # 422s only: nothing written
     for path, body, prefix in (
         ("/scenarios/validate", scenario, ["body"]),
         ("/jobs", {"scenario": scenario}, ["body", "scenario"]),

@@ -57,6 +57,15 @@ def line(client):
     return r.json()
 
 
+@pytest.fixture(scope="module")
+def line_module_client(make_module_client):
+    """One client with line L1, for the module's tests that write nothing more to it."""
+    c = make_module_client()
+    r = c.post("/lines", json=LINE)
+    assert r.status_code == 201, r.text
+    return c
+
+
 def test_create_get_list_and_replace_keep_versions(client, line):
     assert line["version"] == 1 and line["recordings"] == 0
     assert (line["start_m"], line["end_m"]) == (0, 1000)
@@ -147,7 +156,8 @@ def test_duplicate_line_is_409(client, line):
         ({"id": "x" * 65}, ["body", "id"]),
     ],
 )
-def test_bad_lines_are_422_naming_the_field(client, change, loc):
+def test_bad_lines_are_422_naming_the_field(module_client, change, loc):
+    client = module_client  # writes nothing: one app for every case
     r = client.post("/lines", json={**LINE, **change})
     assert r.status_code == 422, r.text
     assert loc in [d["loc"] for d in _detail(r)], _detail(r)
@@ -301,7 +311,8 @@ def _bad_variants() -> list[tuple[str, np.ndarray, np.ndarray, str, str]]:
 
 @pytest.mark.parametrize("case", _bad_variants(), ids=lambda c: c[0])
 @pytest.mark.parametrize("how", ["csv", "json"])
-def test_bad_recordings_are_422_naming_the_line_and_the_column(client, line, case, how):
+def test_bad_recordings_are_422_naming_the_line_and_the_column(line_module_client, case, how):
+    client = line_module_client  # 422s: nothing written
     _, x, y, column, word = case
     if how == "csv":
         r = client.post(

@@ -38,6 +38,15 @@ def line(client):
     return r.json()
 
 
+@pytest.fixture(scope="module")
+def line_module_client(make_module_client):
+    """One client with the line, for the module's tests that write nothing more to it."""
+    c = make_module_client()
+    r = c.post("/lines", json=LINE)
+    assert r.status_code == 201, r.text
+    return c
+
+
 def _count(client) -> int:
     return len(client.get(f"/lines/{LINE['id']}/measurements").json()["items"])
 
@@ -115,8 +124,9 @@ def test_axle_box_acceleration_is_stored_with_its_fields(client, line):
     ],
 )
 def test_bad_json_is_a_422_naming_line_and_column_and_stores_nothing(
-    client, line, over, loc, words
+    line_module_client, over, loc, words
 ):
+    client = line_module_client
     r = client.post(f"/lines/{LINE['id']}/measurements", json=_deflection(**over))
     assert r.status_code == 422, r.text
     item = r.json()["detail"][0]

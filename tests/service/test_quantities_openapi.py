@@ -11,6 +11,7 @@ from fastapi.testclient import TestClient
 from sqlalchemy import select
 
 from auth_helpers import bearer, make_token
+from helpers import share_openapi
 from trackvib.service.core.db import make_engine, make_sessionmaker, session_scope
 from trackvib.service.core.migrate import upgrade
 from trackvib.service.core.models import LimitSetRow
@@ -34,6 +35,7 @@ def db_url(tmp_path_factory) -> str:
 @pytest.fixture(scope="module")
 def client(db_url):
     app = create_app(Settings(database_url=db_url, workers=0, auto_migrate=False))
+    share_openapi(app)
     headers = bearer(make_token(db_url, "admin", "admin"))
     with TestClient(app, headers=headers) as c:  # the lifespan runs: default limit set ensured
         yield c

@@ -256,16 +256,16 @@ def test_a_gzip_content_encoded_json_body_is_read(client, line):
 
 
 def test_an_over_limit_recording_gets_the_limit_and_what_to_do(make_client):
-    """The recordings route's own limit (here lowered to 3 MB), named with the setting, and the
+    """The recordings route's own limit (here lowered to 1 MB), named with the setting, and the
     advice to gzip the file; the 2 MB limit stays on other routes."""
-    c = make_client(max_recording_body_bytes=3_000_000)
+    c = make_client(max_recording_body_bytes=1_000_000)
     assert c.post("/lines", json=LINE).status_code == 201
-    content, _, _ = _long_csv(60_000.0)  # about 3.5 MB
-    assert len(content) > 3_000_000
+    content, _, _ = _long_csv(20_000.0)  # about 1.2 MB
+    assert len(content) > 1_000_000
     r = _upload_csv(c, content)
     assert r.status_code == 413, r.text[:300]
     msg = _detail(r)[0]["msg"]
-    assert "3 MB" in msg and "TRACKVIB_MAX_RECORDING_BODY_BYTES" in msg and "gzip" in msg, msg
+    assert "1 MB" in msg and "TRACKVIB_MAX_RECORDING_BODY_BYTES" in msg and "gzip" in msg, msg
     # gzipped, the same recording fits
     r = _upload_csv(c, gzip.compress(content), filename="run.csv.gz")
     assert r.status_code == 201, r.text[:300]
@@ -278,7 +278,8 @@ def test_an_over_limit_recording_gets_the_limit_and_what_to_do(make_client):
 def test_a_gzip_that_unpacks_beyond_the_limit_is_refused(client, line):
     from trackvib.geometry.recording import MAX_CSV_BYTES
 
-    bomb = gzip.compress(b"chainage_m,longitudinal_level_mm\n" + b"0" * (MAX_CSV_BYTES + 10))
+    head = b"chainage_m,longitudinal_level_mm\n"  # level 1: quick to pack, ~0.4 MB
+    bomb = gzip.compress(head + b"0" * (MAX_CSV_BYTES + 10), compresslevel=1)
     r = _upload_csv(client, bomb, filename="bomb.csv.gz")
     assert r.status_code == 413, r.text[:300]
     msg = _detail(r)[0]["msg"]

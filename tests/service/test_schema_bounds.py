@@ -20,7 +20,8 @@ OPERATIONS = ("get", "put", "post", "delete", "patch")
 
 
 @pytest.fixture
-def openapi(client) -> dict[str, Any]:
+def openapi(module_client) -> dict[str, Any]:
+    client = module_client  # reads only
     r = client.get("/openapi.json", headers={}, follow_redirects=False)
     if r.status_code == 404:  # the client's base URL is /api/v1; the document is at the root
         r = client.get("http://testserver/openapi.json")
@@ -175,8 +176,8 @@ def test_2_to_the_63_as_a_viewer_is_a_json_422(make_client):
         (f"/alerts?job_id={TOO_BIG}", "job_id"),
     ],
 )
-def test_2_to_the_63_in_a_path_or_query_is_a_422_naming_it(client, path, field):
-    _names_field(client.get(path), field)
+def test_2_to_the_63_in_a_path_or_query_is_a_422_naming_it(module_client, path, field):
+    _names_field(module_client.get(path), field)  # a GET: nothing written
 
 
 @pytest.mark.parametrize(

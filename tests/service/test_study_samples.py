@@ -37,6 +37,14 @@ def line_client(make_client):
     return c
 
 
+@pytest.fixture(scope="module")
+def line_module_client(make_module_client):
+    """One client with the line, for the module's tests that write nothing more to it."""
+    c = make_module_client()
+    assert c.post("/lines", json=LINE).status_code == 201
+    return c
+
+
 def _locs(r) -> list[list]:
     return [d["loc"] for d in r.json()["detail"]]
 
@@ -82,8 +90,10 @@ def test_the_cost_limit_counts_the_samples_and_names_them(make_client):
          ["body", "sample"], "not one of"),
     ],
 )  # fmt: skip
-def test_bad_variability_is_a_422_naming_the_field(line_client, body, loc, words):
-    r = line_client.post("/studies", json=_study(**body))
+def test_bad_variability_is_a_422_naming_the_field(line_module_client, body, loc, words):
+    r = line_module_client.post(  # a 422: nothing written
+        "/studies", json=_study(**body)
+    )
     assert r.status_code == 422, r.text
     detail = r.json()["detail"][0]
     assert detail["loc"] == loc and words in detail["msg"], detail
