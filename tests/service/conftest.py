@@ -3,6 +3,8 @@
 - ``client``: the app in-process (FastAPI's ``TestClient``) on its own freshly migrated temporary
   SQLite file, with no worker pool (jobs are stored and queued, never run). Use it for every
   route test that needs no job to run: validation, 4xx shapes, CRUD, presets, docs.
+- ``module_client`` / ``make_module_client``: the same, but one app and database for a whole
+  module, for tests that write nothing to it (refusals, reads): a new app costs ~0.1-0.3 s.
 - ``service``: a real `trackvib serve` process (uvicorn + worker pool) on a temporary SQLite
   file and a free loopback port, shared by the session. Tests that use it, or start their own
   ``Service``, must be marked ``e2e`` (``pytestmark``): ``Service.start()`` refuses otherwise.

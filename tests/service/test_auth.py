@@ -58,8 +58,14 @@ def test_roles_are_ordered():
     assert not at_least("viewer", "engineer")
 
 
-def test_every_api_route_but_health_and_login_needs_a_token(make_client):
-    c = make_client(token=None)
+@pytest.fixture(scope="module")
+def anonymous(make_module_client):
+    """A client without a token, shared by the module's tests that only meet 401s."""
+    return make_module_client(token=None)
+
+
+def test_every_api_route_but_health_and_login_needs_a_token(anonymous):
+    c = anonymous  # every write is refused (401): nothing written
     doc = c.get(ROOT_URL + "/openapi.json").json()
     ops = [(p, m, op) for p, item in doc["paths"].items() for m, op in item.items()]
     assert len(ops) > 20
@@ -84,8 +90,8 @@ def test_every_api_route_but_health_and_login_needs_a_token(make_client):
         ("GET", "/auth/me"),
     ],
 )
-def test_missing_token_gets_401_in_the_error_shape(make_module_client, method, path):
-    c = make_module_client(token=None)  # each case its own app: nothing is written
+def test_missing_token_gets_401_in_the_error_shape(anonymous, method, path):
+    c = anonymous
     _assert_401(c.request(method, path), "not_authenticated")
     assert c.get("/health").status_code == 200  # health needs none
 
@@ -130,7 +136,8 @@ def test_tokens_are_stored_hashed(client):
     assert token not in dump and token.removeprefix("tv_") not in dump
 
 
-def test_viewer_reads_but_cannot_submit_a_job(client, viewer_token):
+def test_viewer_reads_but_cannot_submit_a_job(module_client, viewer_token):
+    client = module_client  # refused writes only
     h = bearer(viewer_token)
     assert client.get("/jobs", headers=h).status_code == 200
     assert client.get("/limit-sets/default", headers=h).status_code == 200
@@ -182,7 +189,8 @@ def test_admin_can_edit_limit_sets_delete_jobs_and_manage_users(client):
     assert names["ann"] == "engineer"
 
 
-def test_a_token_role_cannot_exceed_its_user(client):
+def test_a_token_role_cannot_exceed_its_user(module_client):
+    client = module_client  # 422s only
     r = client.post("/tokens", json={"user": "viewer", "role": "admin"})
     assert r.status_code == 422 and _detail(r)[0]["type"] == "role_above_user"
     assert client.post("/tokens", json={"user": "nobody"}).status_code == 422
@@ -242,8 +250,10 @@ def test_per_user_cap_on_queued_jobs(make_client, engineer_token):
     assert c.post("/jobs", json={"scenario": QUICK}).status_code == 202
 
 
-def test_openapi_declares_the_bearer_scheme(client):
-    doc = client.get(ROOT_URL + "/openapi.json").json()  # the schema itself is public, like /docs
+def test_openapi_declares_the_bearer_scheme(anonymous):
+    r = anonymous.get(ROOT_URL + "/openapi.json")
+    assert r.status_code == 200  # the schema itself is public, like /docs
+    doc = r.json()
     scheme = doc["components"]["securitySchemes"]["HTTPBearer"]
     assert (scheme["type"], scheme["scheme"]) == ("http", "bearer")
     ops = doc["paths"]

@@ -20,7 +20,8 @@ def _detail(r) -> list[dict]:
     return body["detail"]
 
 
-def test_validate_returns_normalised_scenario_and_cost(client):
+def test_validate_returns_normalised_scenario_and_cost(module_client):
+    client = module_client  # nothing written: reads, validations and refusals
     r = client.post("/scenarios/validate", json=QUICK)
     assert r.status_code == 200, r.text
     body = r.json()
@@ -55,7 +56,8 @@ def test_invalid_scenarios_give_field_level_reasons(module_client, scenario, loc
         assert msg_part in hit[0]["msg"]
 
 
-def test_scenario_over_the_cost_limit_is_refused_with_the_estimate(client):
+def test_scenario_over_the_cost_limit_is_refused_with_the_estimate(module_client):
+    client = module_client  # nothing written: reads, validations and refusals
     # a million steps over the whole of 3000 m of track (with the moving window, the default,
     # the same run integrates ~2 % of the track and is within the limit)
     big = {
@@ -74,8 +76,8 @@ def test_scenario_over_the_cost_limit_is_refused_with_the_estimate(client):
     assert client.post("/scenarios/validate", json=big).status_code == 422
 
 
-def test_malformed_bodies(client):
-    c = client
+def test_malformed_bodies(module_client):
+    c = module_client  # nothing written: reads, validations and refusals
     hdr = {"content-type": "application/json"}
     assert c.post("/jobs", content=b"{not json", headers=hdr).status_code == 422
     assert c.post("/jobs", json={}).status_code == 422
@@ -92,7 +94,8 @@ def test_malformed_bodies(client):
     assert r.status_code == 422 and _detail(r)[0]["loc"] == ["body", "limit_set"]
 
 
-def test_oversized_body_is_413(client):
+def test_oversized_body_is_413(module_client):
+    client = module_client  # nothing written: reads, validations and refusals
     blob = {"scenario": {**QUICK, "monitored_points_m": [1.0] * 600_000}}
     r = client.post("/jobs", json=blob)
     assert r.status_code == 413
@@ -105,8 +108,8 @@ def test_oversized_body_is_413(client):
     assert r.status_code == 413
 
 
-def test_unknown_ids_are_404_and_bad_ids_422(client):
-    c = client
+def test_unknown_ids_are_404_and_bad_ids_422(module_client):
+    c = module_client  # nothing written: reads, validations and refusals
     for path in (
         "/jobs/999999",
         "/jobs/999999/result",
@@ -238,9 +241,10 @@ def test_presets_serve_the_solvers_spectra_in_order(make_client):
     assert len({s["label"] for s in spectra}) == len(spectra), "labels tell the spectra apart"
 
 
-def test_presets_serve_the_run_in_profiles_the_study_takes(client):
+def test_presets_serve_the_run_in_profiles_the_study_takes(module_client):
     """GET /presets ``run_in_profiles``: the solver's one list in order, labelled, its default
     marked once (the study form offers exactly these)."""
+    client = module_client  # nothing written: reads, validations and refusals
     from trackvib.study import DEFAULT_RUN_IN_PROFILE, RUN_IN_PROFILES
 
     served = client.get("/presets").json()["run_in_profiles"]
@@ -250,9 +254,10 @@ def test_presets_serve_the_run_in_profiles_the_study_takes(client):
     assert len({p["label"] for p in served}) == len(served)
 
 
-def test_presets_serve_the_parameter_choices_the_solver_takes(client):
+def test_presets_serve_the_parameter_choices_the_solver_takes(module_client):
     """GET /presets ``choices``: every listed name is accepted for its parameter, another is
     refused naming it (the dashboard's selects offer exactly these)."""
+    client = module_client  # nothing written: reads, validations and refusals
     choices = client.get("/presets").json()["choices"]
     assert set(choices) == {"beam", "tread"} and all(choices.values())
     overrides = {
@@ -273,8 +278,8 @@ def test_health_of_the_real_pool(service):
     assert h["status"] == "ok" and h["workers_alive"] == 2 and h["database"] == "ok"
 
 
-def test_presets_docs_and_static(client):
-    c = client
+def test_presets_docs_and_static(module_client):
+    c = module_client  # nothing written: reads, validations and refusals
     p = c.get("/presets").json()
     assert "zhai-2004" in p["tracks"] and p["vehicles"]
     assert p["limit_sets"][0]["name"] == "default"
@@ -292,7 +297,8 @@ def test_presets_docs_and_static(client):
         assert c.get(ROOT_URL + "/static/index.html").status_code == 200
 
 
-def test_a_query_parameter_given_twice_is_refused_naming_it(client):
+def test_a_query_parameter_given_twice_is_refused_naming_it(module_client):
+    client = module_client  # nothing written: reads, validations and refusals
     r = client.get("/jobs", params=[("label", "a"), ("label", "b"), ("status", "queued")])
     assert r.status_code == 422, r.text
     (d,) = _detail(r)

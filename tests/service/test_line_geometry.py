@@ -71,7 +71,8 @@ def test_a_line_with_geometry_is_stored_with_its_start(client):
     assert client.get("/lines/G1", params={"version": 1}).json()["geometry"]["start_m"] == 1000
 
 
-def test_self_crossing_line_is_422_naming_the_field(client):
+def test_self_crossing_line_is_422_naming_the_field(module_client):
+    client = module_client  # a 422: nothing written
     crossing = geo.polyline(LON0, LAT0, [(400, 0), (0, 300), (-200, -400), (0, 400)])
     body = line("X1")
     body["geometry"]["coordinates"] = crossing
@@ -83,7 +84,8 @@ def test_self_crossing_line_is_422_naming_the_field(client):
     assert client.get("/lines/X1").status_code == 404
 
 
-def test_zero_length_line_is_422(client):
+def test_zero_length_line_is_422(module_client):
+    client = module_client  # a 422: nothing written
     body = line("Z1")
     body["geometry"]["coordinates"] = [[LON0, LAT0]] * 3
     r = client.post("/lines", json=body)
@@ -126,7 +128,8 @@ def test_chainage_per_vertex_needs_no_matching_length_but_must_cover(client):
     assert r.json()["detail"][0]["type"] == "chainage_range"
 
 
-def test_latitude_first_is_refused(client):
+def test_latitude_first_is_refused(module_client):
+    client = module_client  # a 422: nothing written
     body = line("LL")
     body["geometry"]["coordinates"] = [[p[1], p[0] + 100] for p in COORDS]
     r = client.post("/lines", json=body)
@@ -210,8 +213,8 @@ def test_sections_geojson_refusals(client):
     assert r.json()["detail"][0]["type"] == "study_of_another_line"
 
 
-def test_route_is_documented_with_its_errors(client):
-    op = client.get(f"{ROOT_URL}/openapi.json").json()["paths"][
+def test_route_is_documented_with_its_errors(module_client):
+    op = module_client.get(f"{ROOT_URL}/openapi.json").json()["paths"][
         "/api/v1/lines/{line_id}/sections.geojson"
     ]["get"]
     assert op["operationId"] == "line_sections_geojson"

@@ -143,8 +143,8 @@ def test_cross_site_state_changes_get_403_and_change_nothing(client, headers):
     assert c.get("/limit-sets/default").json()["quantities"]
 
 
-def test_cross_site_reads_are_refused_but_navigations_pass(client):
-    c = client
+def test_cross_site_reads_are_refused_but_navigations_pass(module_client):
+    c = module_client  # reads only
     fetch = {
         "Origin": "http://127.0.0.1:9999",
         "Sec-Fetch-Site": "same-site",
@@ -174,7 +174,8 @@ def test_same_origin_and_tool_requests_pass(client):
     assert c.get("/jobs", headers=typed).status_code == 200
 
 
-def test_no_cors_unless_configured(client):
+def test_no_cors_unless_configured(module_client):
+    client = module_client  # reads and a preflight only
     headers = {"Origin": "https://tools.example.org"}
     r = client.get("/health", headers=headers)
     assert "access-control-allow-origin" not in r.headers
@@ -251,7 +252,8 @@ def test_an_unhandled_500_carries_the_headers_too(migrated_db, tmp_path):
     assert_security_headers(r)
 
 
-def test_docs_page_has_no_inline_script(client):
+def test_docs_page_has_no_inline_script(module_client):
+    client = module_client  # reads only
     from .conftest import ROOT_URL
 
     page = client.get(ROOT_URL + "/docs").text
