@@ -50,6 +50,15 @@ def line(client):
     return r.json()
 
 
+@pytest.fixture(scope="module")
+def line_module_client(make_module_client):
+    """One client with the line, for the module's refused uploads (they store nothing)."""
+    c = make_module_client()
+    r = c.post("/lines", json=LINE)
+    assert r.status_code == 201, r.text
+    return c
+
+
 def _upload_csv(client, content: bytes, filename: str = "run.csv", **data: str):
     return client.post(
         f"/lines/{LINE['id']}/recordings",
@@ -100,7 +109,8 @@ def test_down_positive_and_down_negative_uploads_of_mirrored_data_store_the_same
 
 
 @pytest.mark.parametrize("how", ["csv", "json"])
-def test_an_unknown_sign_is_a_422_naming_the_field(client, line, how):
+def test_an_unknown_sign_is_a_422_naming_the_field(line_module_client, how):
+    client = line_module_client  # a 422: nothing stored
     x, y = _profile()
     if how == "csv":
         r = _upload_csv(client, _csv(x, y), sign="up")
@@ -165,7 +175,8 @@ def test_the_example_row_of_the_issue_is_read_right(client, line):
     assert p["chainage_m"][1] == 12000.25 and p["longitudinal_level_mm"][1] == -1.5
 
 
-def test_a_decimal_comma_with_a_comma_delimiter_is_a_422_naming_the_fix(client, line):
+def test_a_decimal_comma_with_a_comma_delimiter_is_a_422_naming_the_fix(line_module_client):
+    client = line_module_client  # a 422: nothing stored
     x, y = _profile()
     r = _upload_csv(client, _csv(x, y, ",", ","))
     assert r.status_code == 422, r.text
@@ -182,8 +193,10 @@ def test_a_decimal_comma_with_a_comma_delimiter_is_a_422_naming_the_fix(client, 
         ("chainage_m|longitudinal_level_mm", "delimiter"),
     ],
 )
-def test_a_header_without_a_known_delimiter_is_a_422_naming_the_fix(client, line, header, word):
-    r = _upload_csv(client, f"{header}\n0 1\n".encode())
+def test_a_header_without_a_known_delimiter_is_a_422_naming_the_fix(
+    line_module_client, header, word
+):
+    r = _upload_csv(line_module_client, f"{header}\n0 1\n".encode())
     assert r.status_code == 422, r.text
     item = _detail(r)[0]
     assert word in item["msg"] and "semicolon" in item["msg"] and "tab" in item["msg"], item
@@ -275,7 +288,8 @@ def test_an_over_limit_recording_gets_the_limit_and_what_to_do(make_client):
     assert r.status_code == 413 and "TRACKVIB_MAX_BODY_BYTES" in _detail(r)[0]["msg"], r.text
 
 
-def test_a_gzip_that_unpacks_beyond_the_limit_is_refused(client, line):
+def test_a_gzip_that_unpacks_beyond_the_limit_is_refused(line_module_client):
+    client = line_module_client  # a 413: nothing stored
     from trackvib.geometry.recording import MAX_CSV_BYTES
 
     head = b"chainage_m,longitudinal_level_mm\n"  # level 1: quick to pack, ~0.4 MB
