@@ -60,6 +60,22 @@ def _marks_deselected(config, marks: set[str]) -> bool:
     return True
 
 
+# The collector's thresholds in a test process (chosen, assumed): a few hundred apps, engines
+# and schemas are built one after another, and with the default (700, 10, 10) the collector
+# walked the growing heap again and again (the fast set took about 10 % less CPU with these).
+GC_THRESHOLDS = (10_000, 20, 10)
+
+
+def pytest_collection_finish(session) -> None:
+    """What collection built (modules, parameters) stays for the whole run: moved out of the
+    collector's sight (``gc.freeze``), and the collector runs less often."""
+    import gc
+
+    gc.collect()
+    gc.freeze()
+    gc.set_threshold(*GC_THRESHOLDS)
+
+
 def pytest_ignore_collect(collection_path: Path, config) -> bool | None:
     """Do not import a ``SLOW_MODULES`` module whose tests ``-m`` deselects anyway: the schema
     fuzz module migrates a database and builds its cases at import (seconds of CPU)."""
