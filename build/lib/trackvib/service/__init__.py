@@ -1,0 +1,1 @@
+"""trackvib simulation service: REST API, embedded job queue, storage, threshold checks."""

@@ -1,0 +1,1 @@
+"""Alerts per section: raised from flagged checks, acknowledged and resolved."""

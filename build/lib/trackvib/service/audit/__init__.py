@@ -1,0 +1,1 @@
+"""The audit trail of changes people made."""

@@ -1,0 +1,1 @@
+"""Users, roles and API tokens: password hashes (argon2), token hashes, the store."""

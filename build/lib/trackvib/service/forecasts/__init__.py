@@ -1,0 +1,1 @@
+"""Settlement forecasts of a finished study, and the line's maintenance plan."""

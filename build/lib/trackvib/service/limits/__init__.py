@@ -1,0 +1,1 @@
+"""Limit sets, threshold quantities and the checks of results against them."""

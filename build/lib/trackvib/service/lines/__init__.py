@@ -1,0 +1,1 @@
+"""Lines, their versions, geometry and sections."""

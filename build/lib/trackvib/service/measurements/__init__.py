@@ -1,0 +1,1 @@
+"""Measurements of a line (loaded deflection, axle-box acceleration) for calibration."""

@@ -1,0 +1,1 @@
+"""Geometry recordings of a line: upload, quality, profile and comparison."""

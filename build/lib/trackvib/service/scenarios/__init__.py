@@ -1,0 +1,1 @@
+"""Scenario validation, presets and defect types: what a job's scenario may contain."""

@@ -1,0 +1,715 @@
+"""The compiled time-stepping loop: Newmark on the linear track and vehicle, Newton-Raphson
+on the few nonlinear unknowns (wheel-rail Hertz contacts, voided-sleeper gaps).
+
+Per step the linear parts are solved once with the contact forces left out; the nonlinear
+unknowns are then found from compliances: the vehicle's (a constant dense inverse) and the
+track's (entries of the inverse effective matrix, precomputed column by column over each
+column's non-negligible window). The track is corrected by the contact forces times those
+columns, so the effective matrix is factorised once for the whole run.
+
+The inputs come grouped in named tuples (numba passes them as typed tuples of arrays);
+``integration.py`` builds them.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numba
+import numpy as np
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
+
+from .skyline import skyline_solve_block
+
+# The phases of a step that ``integrate_steps(..., timers=...)`` times (``timers[k]``: CPU
+# cycles spent in phase k): the banded products of the Newmark right-hand side, the skyline
+# substitutions, the vehicle's dense products, the compliance columns (the contact matrix
+# read from them and the track corrected by them), the contact Newton, and the rest (Newmark
+# update, envelopes, outputs).
+PHASES = ("products", "substitutions", "vehicle", "compliance columns", "contact Newton", "rest")
+
+
+@intrinsic
+def _cycles(typingctx):
+    """The CPU's cycle counter (LLVM ``readcyclecounter``: the TSC on x86-64)."""
+
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(ir.IntType(64), [])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.readcyclecounter")
+        return builder.call(fn, [])
+
+    return types.uint64(), codegen
+
+
+@numba.njit(cache=True)
+def read_cycles():
+    """The cycle counter the timers count in (to convert them to seconds)."""
+    return _cycles()
+
+
+@numba.njit(cache=True)
+def _kinv(p, q, col_of_dof, col_first, col_ptr, col_val):
+    c = col_of_dof[q]
+    if c < 0:
+        return 0.0
+    off = p - col_first[c]
+    if off < 0 or off >= col_ptr[c + 1] - col_ptr[c]:
+        return 0.0
+    return col_val[col_ptr[c] + off]
+
+
+@numba.njit(cache=True)
+def _add_column(u, d, scale, col_of_dof, col_first, col_ptr, col_val):
+    c = col_of_dof[d]
+    r0 = col_first[c]
+    p0 = col_ptr[c]
+    for k in range(col_ptr[c + 1] - p0):
+        u[r0 + k] += scale * col_val[p0 + k]
+
+
+@numba.njit(cache=True)
+def _solve_small(J, x):
+    """Solve J y = x in place (x becomes y; J is overwritten): Gaussian elimination with
+    partial pivoting, for the few Newton unknowns (cheaper than a LAPACK call per step)."""
+    n = x.size
+    for k in range(n):
+        p = k
+        big = abs(J[k, k])
+        for i in range(k + 1, n):
+            if abs(J[i, k]) > big:
+                big = abs(J[i, k])
+                p = i
+        if p != k:
+            for j in range(n):
+                J[k, j], J[p, j] = J[p, j], J[k, j]
+            x[k], x[p] = x[p], x[k]
+        for i in range(k + 1, n):
+            f = J[i, k] / J[k, k]
+            for j in range(k + 1, n):
+                J[i, j] -= f * J[k, j]
+            x[i] -= f * x[k]
+    for k in range(n - 1, -1, -1):
+        s = x[k]
+        for j in range(k + 1, n):
+            s -= J[k, j] * x[j]
+        x[k] = s / J[k, k]
+
+
+class NewmarkConstants(NamedTuple):
+    """Newmark integration constants for a time step ``dt``, s (``newmark_constants``)."""
+
+    dt: float
+    a0: float
+    a1: float
+    a2: float
+    a3: float
+    a4: float
+    a5: float
+    gamma: float
+
+
+class NewtonSettings(NamedTuple):
+    """Newton-Raphson tolerance on the compressions, m, and the iteration limit."""
+
+    tol: float
+    maxit: int
+
+
+class TrackMatrices(NamedTuple):
+    """The linear track: CSR pattern of M + C + K with the M and C values on it, interleaved
+    (``mc_val[2k]``, ``mc_val[2k + 1]``: M and C at pattern entry k, ``interleave``), the
+    gravity force vector (N), the skyline factor of the effective matrix, and the self-weight
+    displacements ``u_ref`` (m) that the outputs are measured from.
+
+    The right-hand side of a step is one pass over the pattern, M times the displacement
+    predictor plus C times the velocity predictor at each entry; interleaved, that pass reads
+    one value array and one predictor array (``(u, v)`` pairs) instead of two of each: 25 %
+    less time for those products, the same arithmetic in the same order (bit for bit)."""
+
+    csr_ptr: np.ndarray
+    csr_idx: np.ndarray
+    mc_val: np.ndarray
+    force_T: np.ndarray
+    sky_first: np.ndarray
+    sky_ptr: np.ndarray
+    sky_val: np.ndarray
+    u_ref: np.ndarray
+
+
+def interleave(m_val: np.ndarray, c_val: np.ndarray) -> np.ndarray:
+    """``TrackMatrices.mc_val`` from the M and C values on the pattern."""
+    out = np.empty(2 * m_val.size)
+    out[0::2] = m_val
+    out[1::2] = c_val
+    return out
+
+
+class Compliance(NamedTuple):
+    """Windowed columns of the inverse effective track matrix (``compliance.inverse_columns``)."""
+
+    col_of_dof: np.ndarray
+    col_first: np.ndarray
+    col_ptr: np.ndarray
+    col_val: np.ndarray
+
+
+class VehicleMatrices(NamedTuple):
+    """The vehicle: mass, damping, inverse effective stiffness, constant forces (N), wheel DOFs
+    (-1: prescribed load), Hertz constants (N/m^1.5) and prescribed loads (N) per wheel."""
+
+    MV: np.ndarray
+    CV: np.ndarray
+    KVinv: np.ndarray
+    FV: np.ndarray
+    wheel_dof: np.ndarray
+    hertz_C: np.ndarray
+    prescribed_P: np.ndarray
+
+
+class Contacts(NamedTuple):
+    """Per step and wheel: the rail DOFs and shape-function values at the contact, the profile
+    offset (m, down +), the section index (-1 outside every section) and the nearest sleeper
+    (the bin of the wheel-rail force envelope)."""
+
+    c_dofs: np.ndarray
+    c_N: np.ndarray
+    c_offset: np.ndarray
+    c_section: np.ndarray
+    c_sleeper: np.ndarray
+
+
+class Voids(NamedTuple):
+    """Voided sleepers: sleeper and ballast DOFs (-1: fixed), gap (m), ballast stiffness (N/m)
+    and damping (N s/m)."""
+
+    void_s: np.ndarray
+    void_b: np.ndarray
+    void_gap: np.ndarray
+    void_k: np.ndarray
+    void_c: np.ndarray
+
+
+class SleeperSupport(NamedTuple):
+    """Per sleeper: rail, sleeper and ballast DOFs, pad / ballast / subgrade stiffness (N/m) and
+    damping (N s/m), and the void index (-1: not voided), for the envelopes."""
+
+    sl_w: np.ndarray
+    sl_s: np.ndarray
+    sl_b: np.ndarray
+    pad_k: np.ndarray
+    pad_c: np.ndarray
+    bal_k: np.ndarray
+    bal_c: np.ndarray
+    sub_k: np.ndarray
+    sub_c: np.ndarray
+    sl_void: np.ndarray
+
+
+class ActiveRange(NamedTuple):
+    """The stretch of track the steps integrate: DOFs ``dof_lo:dof_hi`` and sleepers
+    ``sleeper_lo:sleeper_hi`` (``active.py``). Every other DOF holds its displacement with zero
+    velocity and acceleration; its coupling to the active DOFs is in ``TrackMatrices.force_T``
+    and the factor is that of the active block. The whole track: ``(0, n_dofs, 0, sleepers)``."""
+
+    dof_lo: int
+    dof_hi: int
+    sleeper_lo: int
+    sleeper_hi: int
+
+
+class State(NamedTuple):
+    """Displacements, velocities, accelerations and forces at one time (updated in place):
+    track u, v, a; vehicle u, v, a; wheel-rail forces P (N); sleeper-ballast forces at voided
+    sleepers (N); compressions of the nonlinear elements (Newton's unknowns, m)."""
+
+    uT: np.ndarray
+    vT: np.ndarray
+    aT: np.ndarray
+    uV: np.ndarray
+    vV: np.ndarray
+    aV: np.ndarray
+    P: np.ndarray
+    fvoid: np.ndarray
+    delta: np.ndarray
+
+
+class Outputs(NamedTuple):
+    """Histories written every ``out_every`` steps: wheel forces, vehicle u/v/a, and the
+    monitored points (rail DOFs and shape values, sleeper and ballast DOFs) with their u/v/a."""
+
+    out_every: int
+    out_P: np.ndarray
+    out_V: np.ndarray
+    mon_dofs: np.ndarray
+    mon_N: np.ndarray
+    mon_s: np.ndarray
+    mon_b: np.ndarray
+    out_mon: np.ndarray
+
+
+class Envelopes(NamedTuple):
+    """Running extremes: per-sleeper envelopes, per-section wheel force max/min, overall force
+    extremes, and the true rail maxima (rail nodes by section slot, see ``integrate_steps``)."""
+
+    env: np.ndarray
+    sec_Pmax: np.ndarray
+    sec_Pmin: np.ndarray
+    extremes: np.ndarray
+    rail_dofs: np.ndarray
+    rail_ptr: np.ndarray
+    rail_max: np.ndarray
+    # (2, sleepers): max and min of any wheel's contact force binned by its nearest sleeper
+    force_env: np.ndarray
+    # (2, sections): where each section's max / min force happened, as step * wheels + wheel
+    sec_P_at: np.ndarray
+
+
+@numba.njit(cache=True, inline="always")
+def _sleeper_envelopes(uT, vT, u_ref, fvoid, support, env, k_lo, k_hi):
+    """Fold the state into the per-sleeper envelopes of sleepers k_lo:k_hi: 0 rail max,
+    1 rail min, 2 sleeper, 3 ballast (displacements from self-weight, m), 4 pad force,
+    5 sleeper-ballast force, 6 subgrade force (N)."""
+    sl_w, sl_s, sl_b, pad_k, pad_c, bal_k, bal_c, sub_k, sub_c, sl_void = support
+    for k in range(k_lo, k_hi):
+        w_, s_, b_ = sl_w[k], sl_s[k], sl_b[k]
+        uw = uT[w_] - u_ref[w_]
+        us = uT[s_] - u_ref[s_]
+        ub = uT[b_] - u_ref[b_] if b_ >= 0 else 0.0
+        if uw > env[0, k]:
+            env[0, k] = uw
+        if uw < env[1, k]:
+            env[1, k] = uw
+        if us > env[2, k]:
+            env[2, k] = us
+        if ub > env[3, k]:
+            env[3, k] = ub
+        fp = pad_k[k] * (uT[w_] - uT[s_]) + pad_c[k] * (vT[w_] - vT[s_])
+        if fp > env[4, k]:
+            env[4, k] = fp
+        bu = uT[b_] if b_ >= 0 else 0.0
+        bv = vT[b_] if b_ >= 0 else 0.0
+        if sl_void[k] >= 0:
+            fb = fvoid[sl_void[k]]
+        else:
+            fb = bal_k[k] * (uT[s_] - bu) + bal_c[k] * (vT[s_] - bv)
+        if fb > env[5, k]:
+            env[5, k] = fb
+        fs = sub_k[k] * bu + sub_c[k] * bv if b_ >= 0 else fb
+        if fs > env[6, k]:
+            env[6, k] = fs
+
+
+@numba.njit(cache=True, inline="always")
+def _rail_maxima(uT, u_ref, rail_dofs, rail_ptr, rail_max):
+    """Fold the rail nodes ``rail_dofs`` (by section slot, ``rail_ptr``) into ``rail_max``."""
+    for sec in range(rail_max.size):
+        best = rail_max[sec]
+        for i in range(rail_ptr[sec], rail_ptr[sec + 1]):
+            d = rail_dofs[i]
+            uw = uT[d] - u_ref[d]
+            if uw > best:
+                best = uw
+        rail_max[sec] = best
+
+
+def record_held(
+    state: State,
+    track: TrackMatrices,
+    support: SleeperSupport,
+    envelopes: Envelopes,
+    sleeper_ranges: list[tuple[int, int]],
+) -> None:
+    """Fold the present state of the sleepers ``lo:hi`` of each range and of the rail nodes in
+    ``envelopes.rail_dofs`` into the envelopes: for track the moving window held all along
+    (never integrated, so never recorded by the steps)."""
+    for lo, hi in sleeper_ranges:
+        _sleeper_envelopes(
+            state.uT, state.vT, track.u_ref, state.fvoid, tuple(support), envelopes.env, lo, hi
+        )
+    _rail_maxima(state.uT, track.u_ref, envelopes.rail_dofs, envelopes.rail_ptr, envelopes.rail_max)
+
+
+def integrate_steps(
+    step_begin: int,
+    step_end: int,
+    nm: NewmarkConstants,
+    newton: NewtonSettings,
+    track: TrackMatrices,
+    comp: Compliance,
+    veh: VehicleMatrices,
+    contacts: Contacts,
+    voids: Voids,
+    support: SleeperSupport,
+    state: State,
+    outputs: Outputs,
+    envelopes: Envelopes,
+    active: ActiveRange,
+    timers: np.ndarray | None = None,
+) -> tuple[int, int, int]:
+    """Advance ``state`` from step_begin to step_end (see ``_integrate_steps``).
+
+    The groups go to the compiled loop as plain tuples: numba's dispatcher types a plain
+    tuple of arrays in C, a named tuple in Python (about 10 against 50 us a call).
+
+    ``timers`` (profiling only: a uint64 array of ``len(PHASES)``) accumulates the cycles of
+    each phase of a step; without it (None) numba compiles the loop with the counters pruned,
+    so the normal path carries none of them."""
+    return _integrate_steps(
+        step_begin,
+        step_end,
+        tuple(nm),
+        tuple(newton),
+        tuple(track),
+        tuple(comp),
+        tuple(veh),
+        tuple(contacts),
+        tuple(voids),
+        tuple(support),
+        tuple(state),
+        tuple(outputs),
+        tuple(envelopes),
+        tuple(active),
+        timers,
+    )
+
+
+@numba.njit(cache=True)
+def _integrate_steps(
+    step_begin,
+    step_end,
+    nm,
+    newton,
+    track,
+    comp,
+    veh,
+    contacts,
+    voids,
+    support,
+    state,
+    outputs,
+    envelopes,
+    active,
+    timers,
+):
+    """Advance the state from step_begin to step_end; the groups are the fields of the named
+    tuples above, in their order (arrays updated in place: state, outputs, envelopes).
+
+    Returns (status, most Newton iterations in a step, total Newton iterations).
+
+    ``rail_max[i]`` accumulates the peak rail deflection of section i (the last entry: outside
+    every section) at the rail nodes ``rail_dofs[rail_ptr[i]:rail_ptr[i + 1]]`` (the nodes
+    above the sleepers are in ``env[0]`` already) and at every wheel's contact point (the beam
+    shape functions ``c_N`` used for the contact).
+
+    Only the active range (``ActiveRange``) is integrated: the linear solve, the Newmark update
+    and the per-sleeper envelopes run over it; the inactive DOFs enter as zero predictors.
+
+    status is -1 on success, else the index of the step whose Newton iteration failed.
+
+    ``timers``: None, or the cycles per phase (``PHASES``); the ``timers is not None`` branches
+    are pruned at compile time for None.
+    """
+    dt, a0, a1, a2, a3, a4, a5, gamma = nm
+    tol, maxit = newton
+    csr_ptr, csr_idx, mc_val, force_T, sky_first, sky_ptr, sky_val, u_ref = track
+    col_of_dof, col_first, col_ptr, col_val = comp
+    MV, CV, KVinv, FV, wheel_dof, hertz_C, prescribed_P = veh
+    c_dofs, c_N, c_offset, c_section, c_sleeper = contacts
+    void_s, void_b, void_gap, void_k, void_c = voids
+    uT, vT, aT, uV, vV, aV, P, fvoid, delta = state
+    out_every, out_P, out_V, mon_dofs, mon_N, mon_s, mon_b, out_mon = outputs
+    env, sec_Pmax, sec_Pmin, extremes, rail_dofs, rail_ptr, rail_max, force_env, sec_P_at = (
+        envelopes
+    )
+    # unsigned bounds: numba then knows the loop indices are not negative and drops the
+    # wrap-around of negative indices from the loops (12 % of a step on the reference case)
+    lo, hi = np.uint64(active[0]), np.uint64(active[1])
+    k_lo, k_hi = np.uint64(active[2]), np.uint64(active[3])
+
+    nT = uT.size
+    nV = uV.size
+    nW = P.size
+    nVoid = fvoid.size
+    hw = np.flatnonzero(wheel_dof >= 0)
+    nH = hw.size
+    nl = nH + nVoid
+    # displacement and velocity predictors, (u, v) pairs: zero outside the active range (see
+    # ActiveRange)
+    uv = np.zeros(2 * nT)
+    rhs = np.empty(nT)
+    uV0 = np.empty(nV)
+    rhsV = np.empty(nV)
+    pu = np.empty(nV)
+    pv = np.empty(nV)
+    bd = np.full((nl, 4), -1, dtype=np.int64)
+    bc = np.zeros((nl, 4))
+    d0 = np.empty(nl)
+    A = np.empty((nl, nl))
+    J = np.empty((nl, nl))
+    g = np.empty(nl)
+    step = np.empty(nl)
+    phi = np.empty(nl)
+    dphi = np.empty(nl)
+    dprev = np.empty(nVoid)
+    older = delta.copy()  # converged compressions one step further back
+    vprev = np.empty(nVoid)
+    aprev = np.empty(nVoid)
+    it_max = 0
+    it_total = 0
+
+    for n in range(step_begin, step_end):
+        m = n + 1  # index of the new time level
+        if timers is not None:
+            c0 = _cycles()
+        # ---- linear track with contact forces left out
+        for i in range(lo, hi):
+            uv[2 * i] = a0 * uT[i] + a2 * vT[i] + a3 * aT[i]
+            uv[2 * i + 1] = a1 * uT[i] + a4 * vT[i] + a5 * aT[i]
+        for i in range(lo, hi):
+            s = force_T[i]
+            for k in range(csr_ptr[i], csr_ptr[i + 1]):
+                j = csr_idx[k]
+                s += mc_val[2 * k] * uv[2 * j] + mc_val[2 * k + 1] * uv[2 * j + 1]
+            rhs[i] = s
+        for w in range(nW):
+            if wheel_dof[w] < 0:
+                for q in range(4):
+                    rhs[c_dofs[m, w, q]] += c_N[m, w, q] * prescribed_P[w]
+        if timers is not None:
+            c1 = _cycles()
+            timers[0] += c1 - c0
+        skyline_solve_block(sky_first, sky_ptr, sky_val, rhs, lo)
+        if timers is not None:
+            c2 = _cycles()
+            timers[1] += c2 - c1
+        # ---- vehicle with contact forces left out
+        for j in range(nV):  # predictors once per step, not once per row
+            pu[j] = a0 * uV[j] + a2 * vV[j] + a3 * aV[j]
+            pv[j] = a1 * uV[j] + a4 * vV[j] + a5 * aV[j]
+        for i in range(nV):
+            s = FV[i]
+            for j in range(nV):
+                s += MV[i, j] * pu[j]
+                s += CV[i, j] * pv[j]
+            rhsV[i] = s
+        for i in range(nV):
+            s = 0.0
+            for j in range(nV):
+                s += KVinv[i, j] * rhsV[j]
+            uV0[i] = s
+        if timers is not None:
+            c3 = _cycles()
+            timers[2] += c3 - c2
+        # ---- nonlinear unknowns: compressions of wheel contacts and void gaps
+        for jj in range(nH):
+            w = hw[jj]
+            s = uV0[wheel_dof[w]] - c_offset[m, w]
+            for q in range(4):
+                bd[jj, q] = c_dofs[m, w, q]
+                bc[jj, q] = c_N[m, w, q]
+                s -= c_N[m, w, q] * rhs[c_dofs[m, w, q]]
+            d0[jj] = s
+        for v in range(nVoid):
+            jj = nH + v
+            sd, bdof = void_s[v], void_b[v]
+            bd[jj, 0] = sd
+            bc[jj, 0] = -1.0
+            bd[jj, 1] = bdof
+            bc[jj, 1] = 1.0 if bdof >= 0 else 0.0
+            ub = rhs[bdof] if bdof >= 0 else 0.0
+            d0[jj] = rhs[sd] - ub - void_gap[v]
+            dprev[v] = uT[sd] - (uT[bdof] if bdof >= 0 else 0.0)
+            vprev[v] = vT[sd] - (vT[bdof] if bdof >= 0 else 0.0)
+            aprev[v] = aT[sd] - (aT[bdof] if bdof >= 0 else 0.0)
+        for jj in range(nl):
+            for ii in range(nl):
+                s = 0.0
+                for q in range(4):
+                    p_ = bd[jj, q]
+                    if p_ < 0 or bc[jj, q] == 0.0:
+                        continue
+                    for r in range(4):
+                        q_ = bd[ii, r]
+                        if q_ < 0 or bc[ii, r] == 0.0:
+                            continue
+                        s += (
+                            bc[jj, q]
+                            * bc[ii, r]
+                            * _kinv(p_, q_, col_of_dof, col_first, col_ptr, col_val)
+                        )
+                if jj < nH and ii < nH:
+                    s += KVinv[wheel_dof[hw[jj]], wheel_dof[hw[ii]]]
+                A[jj, ii] = s
+        if timers is not None:
+            c4 = _cycles()
+            timers[3] += c4 - c3
+        # Newton-Raphson on g(d) = d - d0 + A phi(d) = 0, starting from the compressions
+        # extrapolated linearly from the last two steps (while in contact)
+        for jj in range(nl):
+            guess = delta[jj]
+            if delta[jj] > 0.0 and older[jj] > 0.0:
+                guess = 2.0 * delta[jj] - older[jj]
+            older[jj] = delta[jj]
+            delta[jj] = guess
+        converged = nl == 0
+        it = 0
+        while not converged:
+            for jj in range(nl):
+                dj = delta[jj]
+                if jj < nH:
+                    if dj > 0.0:
+                        sq = np.sqrt(dj)
+                        phi[jj] = hertz_C[hw[jj]] * dj * sq
+                        dphi[jj] = 1.5 * hertz_C[hw[jj]] * sq
+                    else:
+                        phi[jj] = 0.0
+                        dphi[jj] = 0.0
+                else:
+                    v = jj - nH
+                    f = 0.0
+                    if dj > 0.0:
+                        rel = dj + void_gap[v]
+                        vel = a1 * (rel - dprev[v]) - a4 * vprev[v] - a5 * aprev[v]
+                        f = void_k[v] * dj + void_c[v] * vel
+                    if f > 0.0:
+                        phi[jj] = f
+                        dphi[jj] = void_k[v] + void_c[v] * a1
+                    else:
+                        phi[jj] = 0.0
+                        dphi[jj] = 0.0
+            gnorm = 0.0
+            for jj in range(nl):
+                s = delta[jj] - d0[jj]
+                for ii in range(nl):
+                    s += A[jj, ii] * phi[ii]
+                g[jj] = s
+                a = abs(s)
+                if a > gnorm or a != a:  # a NaN residual sticks: it must never pass as converged
+                    gnorm = a
+            if gnorm < tol:
+                converged = True
+                break
+            if it >= maxit or gnorm != gnorm:
+                break
+            for jj in range(nl):
+                for ii in range(nl):
+                    J[jj, ii] = A[jj, ii] * dphi[ii]
+                J[jj, jj] += 1.0
+            for jj in range(nl):
+                step[jj] = -g[jj]
+            _solve_small(J, step)
+            for jj in range(nl):
+                delta[jj] += step[jj]
+            it += 1
+        if not converged:
+            return m, it, it_total
+        it_total += it
+        if it > it_max:
+            it_max = it
+        if timers is not None:
+            c5 = _cycles()
+            timers[4] += c5 - c4
+        # ---- contact and void forces; correct track and vehicle
+        for w in range(nW):
+            if wheel_dof[w] < 0:
+                P[w] = prescribed_P[w]
+        for jj in range(nH):
+            P[hw[jj]] = phi[jj]
+        for v in range(nVoid):
+            fvoid[v] = phi[nH + v]
+        for jj in range(nl):
+            f = phi[jj]
+            if f == 0.0:
+                continue
+            for q in range(4):
+                if bd[jj, q] >= 0 and bc[jj, q] != 0.0:
+                    _add_column(
+                        rhs, bd[jj, q], f * bc[jj, q], col_of_dof, col_first, col_ptr, col_val
+                    )
+        for jj in range(nH):
+            f = phi[jj]
+            wd = wheel_dof[hw[jj]]
+            for i in range(nV):
+                uV0[i] -= f * KVinv[i, wd]
+        if timers is not None:
+            c6 = _cycles()
+            timers[3] += c6 - c5
+        # ---- Newmark update (rhs now holds the new track displacements)
+        for i in range(lo, hi):
+            a_new = a0 * (rhs[i] - uT[i]) - a2 * vT[i] - a3 * aT[i]
+            vT[i] = vT[i] + dt * ((1.0 - gamma) * aT[i] + gamma * a_new)
+            aT[i] = a_new
+            uT[i] = rhs[i]
+        for i in range(nV):
+            a_new = a0 * (uV0[i] - uV[i]) - a2 * vV[i] - a3 * aV[i]
+            vV[i] = vV[i] + dt * ((1.0 - gamma) * aV[i] + gamma * a_new)
+            aV[i] = a_new
+            uV[i] = uV0[i]
+        _sleeper_envelopes(uT, vT, u_ref, fvoid, support, env, k_lo, k_hi)
+        # true peak rail deflection: rail nodes between sleepers and every contact point
+        _rail_maxima(uT, u_ref, rail_dofs, rail_ptr, rail_max)
+        for w in range(nW):
+            uw = 0.0
+            for q in range(4):
+                d = c_dofs[m, w, q]
+                uw += c_N[m, w, q] * (uT[d] - u_ref[d])
+            sec = c_section[m, w]
+            if sec < 0:
+                sec = rail_max.size - 1
+            if uw > rail_max[sec]:
+                rail_max[sec] = uw
+        for w in range(nW):
+            f = P[w]
+            if f > extremes[0]:
+                extremes[0] = f
+            if f < extremes[1]:
+                extremes[1] = f
+            sec = c_section[m, w]
+            if sec >= 0:
+                if f > sec_Pmax[sec]:
+                    sec_Pmax[sec] = f
+                    sec_P_at[0, sec] = m * nW + w
+                if f < sec_Pmin[sec]:
+                    sec_Pmin[sec] = f
+                    sec_P_at[1, sec] = m * nW + w
+            k = c_sleeper[m, w]
+            if k >= 0:
+                if f > force_env[0, k]:
+                    force_env[0, k] = f
+                if f < force_env[1, k]:
+                    force_env[1, k] = f
+        # ---- outputs
+        if m % out_every == 0:
+            o = m // out_every
+            for w in range(nW):
+                out_P[o, w] = P[w]
+            for i in range(nV):
+                out_V[o, 0, i] = uV[i]
+                out_V[o, 1, i] = vV[i]
+                out_V[o, 2, i] = aV[i]
+            for p_ in range(mon_s.size):
+                sw = 0.0
+                sv = 0.0
+                sa = 0.0
+                for q in range(4):
+                    d = mon_dofs[p_, q]
+                    sw += mon_N[p_, q] * (uT[d] - u_ref[d])
+                    sv += mon_N[p_, q] * vT[d]
+                    sa += mon_N[p_, q] * aT[d]
+                out_mon[o, p_, 0] = sw
+                out_mon[o, p_, 1] = sv
+                out_mon[o, p_, 2] = sa
+                d = mon_s[p_]
+                out_mon[o, p_, 3] = uT[d] - u_ref[d]
+                out_mon[o, p_, 4] = vT[d]
+                out_mon[o, p_, 5] = aT[d]
+                d = mon_b[p_]
+                if d >= 0:
+                    out_mon[o, p_, 6] = uT[d] - u_ref[d]
+                    out_mon[o, p_, 7] = vT[d]
+                    out_mon[o, p_, 8] = aT[d]
+        if timers is not None:
+            timers[5] += _cycles() - c6
+    return -1, it_max, it_total
