@@ -1,1 +1,0 @@
-"""trackvib simulation service: REST API, embedded job queue, storage, threshold checks."""

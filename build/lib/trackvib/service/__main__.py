@@ -1,5 +1,0 @@
-import sys
-
-from trackvib.service.cli import main
-
-sys.exit(main())

@@ -1,1 +1,0 @@
-"""Alerts per section: raised from flagged checks, acknowledged and resolved."""

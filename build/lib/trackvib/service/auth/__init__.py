@@ -1,1 +1,0 @@
-"""Users, roles and API tokens: password hashes (argon2), token hashes, the store."""

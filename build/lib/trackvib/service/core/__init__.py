@@ -1,2 +1,0 @@
-"""The service's shared core: database, settings, errors, security, the queue, and the one seam to
-the solver (solver_adapter)."""

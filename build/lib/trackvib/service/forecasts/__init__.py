@@ -1,1 +1,0 @@
-"""Settlement forecasts of a finished study, and the line's maintenance plan."""

@@ -1,1 +1,0 @@
-"""Limit sets, threshold quantities and the checks of results against them."""

@@ -1,1 +1,0 @@
-"""Lines, their versions, geometry and sections."""

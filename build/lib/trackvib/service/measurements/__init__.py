@@ -1,1 +1,0 @@
-"""Measurements of a line (loaded deflection, axle-box acceleration) for calibration."""

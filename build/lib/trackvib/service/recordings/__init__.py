@@ -1,1 +1,0 @@
-"""Geometry recordings of a line: upload, quality, profile and comparison."""

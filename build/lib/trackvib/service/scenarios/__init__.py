@@ -1,1 +1,0 @@
-"""Scenario validation, presets and defect types: what a job's scenario may contain."""
