@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
+from trackvib.solver.integration import diagonals
 from trackvib.solver.kernel import (
     ActiveRange,
     Compliance,
@@ -21,7 +22,6 @@ from trackvib.solver.kernel import (
     VehicleMatrices,
     Voids,
     integrate_steps,
-    interleave,
 )
 from trackvib.solver.skyline import factorize
 
@@ -59,18 +59,12 @@ def tiny_track(rng, damped: bool):
 
 
 def kernel_track(K, M, C, nm, force):
-    pattern = sp.csr_matrix(np.abs(M) + np.abs(C) + np.abs(K))
-    pattern.sort_indices()
-    rows = np.repeat(np.arange(N_T), np.diff(pattern.indptr))
     factor = factorize(sp.csr_matrix(K + nm.a0 * M + nm.a1 * C))
     tm = TrackMatrices(
-        pattern.indptr.astype(np.int64),
-        pattern.indices.astype(np.int64),
-        interleave(M[rows, pattern.indices], C[rows, pattern.indices]),
+        *diagonals(sp.csr_matrix(M), sp.csr_matrix(C)),
         force.copy(),
-        factor.first,
-        factor.ptr,
-        factor.values,
+        factor.lower,
+        factor.diag_inv,
         np.zeros(N_T),
     )
     return tm
@@ -339,3 +333,25 @@ def test_profiling_timers_count_every_phase_and_change_no_result():
         assert np.array_equal(a, b)
     assert np.array_equal(out_plain.out_P, out_timed.out_P)
     assert np.all(timers > 0), dict(zip(PHASES, timers, strict=True))
+
+
+def test_diagonals_hold_every_entry_of_m_and_c_once():
+    """M and C by diagonals (the kernel's right-hand side) rebuild both matrices exactly,
+    duplicates summed as a CSR matrix sums them, and have a diagonal for every offset that
+    either uses."""
+    rng = np.random.default_rng(5)
+    n = 12
+    rows = rng.integers(0, n, 60)
+    cols = np.clip(rows + rng.integers(-3, 4, 60), 0, n - 1)
+    M = sp.coo_matrix((rng.normal(size=60), (rows, cols)), shape=(n, n))  # with duplicates
+    C = sp.coo_matrix((rng.normal(size=5), (rows[:5], rows[:5])), shape=(n, n))
+    offsets, values = diagonals(M, C)
+    assert set(offsets) == set((cols - rows).tolist()) | {0}
+    for k, A in enumerate((M, C)):
+        rebuilt = np.zeros((n, n))
+        for d, o in enumerate(offsets):
+            i = np.arange(max(0, -o), min(n, n - o))
+            rebuilt[i, i + o] = values[d, k, i]
+        expected = sp.csr_matrix(A)
+        expected.sum_duplicates()
+        assert np.array_equal(rebuilt, expected.toarray())

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
+from trackvib.solver.compliance import inverse_columns
 from trackvib.solver.skyline import factorize
 
 
@@ -85,3 +86,59 @@ def test_not_positive_definite_is_refused_with_the_row():
     A = np.array([[4.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 3.0]])  # singular 2x2 block
     with pytest.raises(np.linalg.LinAlgError, match="row 1"):
         factorize(sp.csr_matrix(A))
+
+
+def skyline_order_solve(factor, b: np.ndarray, start: int = 0) -> np.ndarray:
+    """L L^T x = b in plain Python on the factor's own L, in the skyline loops' order: each
+    row of the forward substitution sums its terms from its first envelope column (or
+    ``start``: b is zero before it) to the diagonal's left neighbour, each row of the back
+    substitution (a column of L) from its farthest row up, and each multiplies by the
+    diagonal's reciprocal."""
+    L = dense_lower(factor)
+    first = factor.first
+    n = b.size
+    x = b.astype(float).copy()
+    for i in range(start, n):
+        s = x[i]
+        for k in range(max(first[i], start), i):
+            s -= L[i, k] * x[k]
+        x[i] = s * (1.0 / L[i, i])
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(n - 1, i, -1):
+            if first[k] <= i:
+                s -= L[k, i] * x[k]
+        x[i] = s * (1.0 / L[i, i])
+    return x
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 8, 9, 31, 64])
+def test_band_solve_is_the_skyline_order_bit_for_bit(n):
+    """The band solve takes rows four at a time, yet each row adds the same products in the
+    same order as a row-by-row skyline solve: the same doubles, not only close ones."""
+    rng = np.random.default_rng(100 + n)
+    A, _ = random_profile_spd(n, max_band=min(7, n), rng=rng)
+    factor = factorize(sp.csr_matrix(A))
+    b = rng.normal(size=n)
+    assert np.array_equal(factor.solve(b), skyline_order_solve(factor, b))
+
+
+def test_inverse_columns_start_at_their_dof_bit_for_bit():
+    """A compliance column's forward substitution starts at its DOF (the unit vector is zero
+    before it) and gives the same doubles as the skyline order from there, inside the window
+    it keeps."""
+    rng = np.random.default_rng(11)
+    n = 45
+    A, _ = random_profile_spd(n, max_band=6, rng=rng)
+    factor = factorize(sp.csr_matrix(A))
+    dofs = np.array([0, 3, 4, 17, 30, 44])
+    col_of_dof, col_first, col_ptr, values = inverse_columns(factor, dofs, n)
+    for d in dofs:
+        c = col_of_dof[d]
+        e = np.zeros(n)
+        e[d] = 1.0
+        expected = skyline_order_solve(factor, e, start=int(d))
+        got = values[col_ptr[c] : col_ptr[c + 1]]
+        lo = col_first[c]
+        assert np.array_equal(got, expected[lo : lo + got.size])
+        assert np.allclose(expected, np.linalg.solve(A, e), rtol=1e-9, atol=1e-12)

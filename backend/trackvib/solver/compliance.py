@@ -11,7 +11,7 @@ import numpy as np
 from . import share
 from .kernel import Compliance
 from .model import Model
-from .skyline import SkylineFactor, back_substitute, forward_substitute
+from .skyline import SkylineFactor, band_back, band_forward
 from .statics import void_arrays
 
 COLUMN_CUTOFF = 1e-14  # relative size below which an inverse-matrix entry is dropped
@@ -39,7 +39,7 @@ def inverse_columns(
         if progress is not None and j0:
             progress(j0 / dofs.size)
         f, ln, v = _columns(
-            factor.first, factor.ptr, factor.values, dofs[j0 : j0 + 256] - offset, COLUMN_CUTOFF
+            factor.lower, factor.diag_inv, dofs[j0 : j0 + 256] - offset, COLUMN_CUTOFF
         )
         firsts.append(f + offset)
         lengths.append(ln)
@@ -52,13 +52,13 @@ def inverse_columns(
 
 
 @numba.njit(cache=True)
-def _columns(first, ptr, a, dofs, cutoff):
-    """Columns ``dofs`` of (L L^T)^-1 from the skyline factor L, each cut where its entries
+def _columns(lower, diag_inv, dofs, cutoff):
+    """Columns ``dofs`` of (L L^T)^-1 from the factor L in band form, each cut where its entries
     fall below ``cutoff`` times its largest: (first rows, lengths, values one after another).
 
     The forward substitution starts at the column's DOF (the unit vector is zero before it),
-    otherwise the arithmetic of ``skyline_solve``."""
-    n = first.size
+    otherwise the arithmetic of ``SkylineFactor.solve``."""
+    n = diag_inv.size
     m = dofs.size
     firsts = np.zeros(m, dtype=np.int64)
     lengths = np.zeros(m, dtype=np.int64)
@@ -69,8 +69,8 @@ def _columns(first, ptr, a, dofs, cutoff):
         d = dofs[j]
         x[:] = 0.0
         x[d] = 1.0
-        forward_substitute(first, ptr, a, x, np.uint64(0), np.uint64(d))
-        back_substitute(first, ptr, a, x, np.uint64(0))
+        band_forward(lower, diag_inv, x, np.uint64(0), np.uint64(d))
+        band_back(lower, diag_inv, x, np.uint64(0))
         big = 0.0
         for i in range(n):
             if abs(x[i]) > big:

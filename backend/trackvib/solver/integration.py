@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -29,7 +29,6 @@ from .kernel import (
     VehicleMatrices,
     Voids,
     integrate_steps,
-    interleave,
     record_held,
 )
 from .model import Model, build_model, sections_of
@@ -130,37 +129,33 @@ def effective_block(track: TrackModel, nm: NewmarkConstants, lo: int, hi: int) -
     ).tocsr()
 
 
+def diagonals(M, C) -> tuple[np.ndarray, np.ndarray]:
+    """``TrackMatrices.dia_offsets`` and ``dia_mc`` from sparse M and C (n x n): every
+    diagonal on which either has an entry."""
+    M, C = (_summed(A) for A in (M, C))
+    n = M.shape[0]
+    offsets = np.unique(np.concatenate([M.col - M.row, C.col - C.row])).astype(np.int64)
+    values = np.zeros((offsets.size, 2, n))
+    for k, A in enumerate((M, C)):
+        values[np.searchsorted(offsets, A.col - A.row), k, A.row] = A.data
+    return offsets, values
+
+
+def _summed(A):
+    """A as COO with its duplicate entries summed (as a CSR matrix sums them)."""
+    A = sp.csr_matrix(A, copy=True)
+    A.sum_duplicates()
+    return A.tocoo()
+
+
 def track_matrices(track: TrackModel, u_ref: np.ndarray, factor: SkylineFactor) -> TrackMatrices:
-    """M and C on the CSR pattern of M + C + K (interleaved), gravity, and the given skyline
-    factor of the effective matrix (or of its active block)."""
-    M, C, K = track.mass, track.damping, track.stiffness
-    pattern = (abs(M) + abs(C) + abs(K)).tocsr()
-    pattern.sort_indices()
-    pattern_rows = np.repeat(np.arange(pattern.shape[0]), np.diff(pattern.indptr))
-
-    n = pattern.shape[1]
-    keys = pattern_rows * n + pattern.indices  # sorted: rows in order, sorted columns
-
-    def on_pattern(A):
-        """A's entries at the pattern's positions (zero where A has none)."""
-        A = sp.csr_matrix(A, copy=True)
-        A.sum_duplicates()  # sorted columns, no duplicates
-        if A.nnz == 0:
-            return np.zeros(keys.size)
-        a_keys = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)) * n + A.indices
-        at = np.searchsorted(a_keys, keys)
-        found = at < a_keys.size
-        found[found] = a_keys[at[found]] == keys[found]
-        return np.where(found, A.data[np.minimum(at, A.nnz - 1)], 0.0)
-
+    """M and C by diagonals, gravity, and the given factor of the effective matrix (or of its
+    active block) in band form."""
     return TrackMatrices(
-        pattern.indptr.astype(np.int64),
-        pattern.indices.astype(np.int64),
-        interleave(on_pattern(M), on_pattern(C)),
+        *diagonals(track.mass, track.damping),
         np.array(track.gravity_N, dtype=float),  # a copy: the track may be shared (read-only)
-        factor.first,
-        factor.ptr,
-        factor.values,
+        factor.lower,
+        factor.diag_inv,
         u_ref,
     )
 
@@ -273,7 +268,7 @@ def shared_factor(key: str | None, make: Callable[[], SkylineFactor]) -> Skyline
     f = share.shared("factor", key, make)
     if f.values.flags.writeable:
         return f
-    return SkylineFactor(np.array(f.first), np.array(f.ptr), np.array(f.values))
+    return SkylineFactor(*(np.array(getattr(f, x.name)) for x in fields(f)))
 
 
 def run_constants(model: Model) -> NewmarkConstants:
@@ -354,9 +349,7 @@ def segment_inputs(
     return KernelInputs(
         whole.nm,
         whole.newton,
-        whole.track._replace(
-            force_T=force, sky_first=block.first, sky_ptr=block.ptr, sky_val=block.values
-        ),
+        whole.track._replace(force_T=force, band_lower=block.lower, diag_inv=block.diag_inv),
         comp,
         whole.vehicle,
         whole.contacts,
@@ -665,7 +658,13 @@ def _clock() -> np.ndarray:
     return np.array([time.perf_counter(), time.process_time()])
 
 
-EMPTY_FACTOR = SkylineFactor(np.zeros(0, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(0))
+EMPTY_FACTOR = SkylineFactor(
+    np.zeros(0, dtype=np.int64),
+    np.zeros(1, dtype=np.int64),
+    np.zeros(0),
+    np.zeros((0, 1)),
+    np.zeros(0),
+)
 EMPTY_COMPLIANCE = Compliance(
     np.zeros(0, dtype=np.int64),
     np.zeros(0, dtype=np.int64),

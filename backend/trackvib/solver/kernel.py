@@ -21,7 +21,7 @@ from llvmlite import ir
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-from .skyline import skyline_solve_block
+from .skyline import band_solve_block
 
 # The phases of a step that ``integrate_steps(..., timers=...)`` times (``timers[k]``: CPU
 # cycles spent in phase k): the banded products of the Newmark right-hand side, the skyline
@@ -47,17 +47,6 @@ def _cycles(typingctx):
 def read_cycles():
     """The cycle counter the timers count in (to convert them to seconds)."""
     return _cycles()
-
-
-@numba.njit(cache=True)
-def _kinv(p, q, col_of_dof, col_first, col_ptr, col_val):
-    c = col_of_dof[q]
-    if c < 0:
-        return 0.0
-    off = p - col_first[c]
-    if off < 0 or off >= col_ptr[c + 1] - col_ptr[c]:
-        return 0.0
-    return col_val[col_ptr[c] + off]
 
 
 @numba.njit(cache=True)
@@ -118,32 +107,24 @@ class NewtonSettings(NamedTuple):
 
 
 class TrackMatrices(NamedTuple):
-    """The linear track: CSR pattern of M + C + K with the M and C values on it, interleaved
-    (``mc_val[2k]``, ``mc_val[2k + 1]``: M and C at pattern entry k, ``interleave``), the
-    gravity force vector (N), the skyline factor of the effective matrix, and the self-weight
-    displacements ``u_ref`` (m) that the outputs are measured from.
+    """The linear track: M and C by diagonals (``dia_offsets``, sorted; ``dia_mc[d, 0, i]``,
+    ``dia_mc[d, 1, i]``: M and C at row i, column i + dia_offsets[d], ``diagonals``), the
+    gravity force vector (N), the effective matrix's factor in band form (``SkylineFactor``'s
+    ``lower``, ``diag_inv``), and the self-weight displacements ``u_ref`` (m) that
+    the outputs are measured from.
 
-    The right-hand side of a step is one pass over the pattern, M times the displacement
-    predictor plus C times the velocity predictor at each entry; interleaved, that pass reads
-    one value array and one predictor array (``(u, v)`` pairs) instead of two of each: 25 %
-    less time for those products, the same arithmetic in the same order (bit for bit)."""
+    The right-hand side of a step is M times the displacement predictor plus C times the
+    velocity predictor. By diagonals, each pass is a plain loop over consecutive rows that the
+    compiler vectorises; the row sums add the same terms in the same order as a row-by-row
+    (CSR) product, columns ascending, so the result is the same bit for bit (a diagonal's zero
+    where a row has no entry adds an exact zero)."""
 
-    csr_ptr: np.ndarray
-    csr_idx: np.ndarray
-    mc_val: np.ndarray
+    dia_offsets: np.ndarray
+    dia_mc: np.ndarray
     force_T: np.ndarray
-    sky_first: np.ndarray
-    sky_ptr: np.ndarray
-    sky_val: np.ndarray
+    band_lower: np.ndarray
+    diag_inv: np.ndarray
     u_ref: np.ndarray
-
-
-def interleave(m_val: np.ndarray, c_val: np.ndarray) -> np.ndarray:
-    """``TrackMatrices.mc_val`` from the M and C values on the pattern."""
-    out = np.empty(2 * m_val.size)
-    out[0::2] = m_val
-    out[1::2] = c_val
-    return out
 
 
 class Compliance(NamedTuple):
@@ -413,7 +394,7 @@ def _integrate_steps(
     """
     dt, a0, a1, a2, a3, a4, a5, gamma = nm
     tol, maxit = newton
-    csr_ptr, csr_idx, mc_val, force_T, sky_first, sky_ptr, sky_val, u_ref = track
+    dia_offsets, dia_mc, force_T, band_lower, diag_inv, u_ref = track
     col_of_dof, col_first, col_ptr, col_val = comp
     MV, CV, KVinv, FV, wheel_dof, hertz_C, prescribed_P = veh
     c_dofs, c_N, c_offset, c_section, c_sleeper = contacts
@@ -425,7 +406,8 @@ def _integrate_steps(
     )
     # unsigned bounds: numba then knows the loop indices are not negative and drops the
     # wrap-around of negative indices from the loops (12 % of a step on the reference case)
-    lo, hi = np.uint64(active[0]), np.uint64(active[1])
+    act_lo, act_hi = active[0], active[1]
+    lo, hi = np.uint64(act_lo), np.uint64(act_hi)
     k_lo, k_hi = np.uint64(active[2]), np.uint64(active[3])
 
     nT = uT.size
@@ -435,9 +417,9 @@ def _integrate_steps(
     hw = np.flatnonzero(wheel_dof >= 0)
     nH = hw.size
     nl = nH + nVoid
-    # displacement and velocity predictors, (u, v) pairs: zero outside the active range (see
-    # ActiveRange)
-    uv = np.zeros(2 * nT)
+    # displacement and velocity predictors: zero outside the active range (see ActiveRange)
+    pu_T = np.zeros(nT)
+    pv_T = np.zeros(nT)
     rhs = np.empty(nT)
     uV0 = np.empty(nV)
     rhsV = np.empty(nV)
@@ -445,6 +427,7 @@ def _integrate_steps(
     pv = np.empty(nV)
     bd = np.full((nl, 4), -1, dtype=np.int64)
     bc = np.zeros((nl, 4))
+    cc = np.zeros((nl, 4, 3), dtype=np.int64)
     d0 = np.empty(nl)
     A = np.empty((nl, nl))
     J = np.empty((nl, nl))
@@ -465,14 +448,24 @@ def _integrate_steps(
             c0 = _cycles()
         # ---- linear track with contact forces left out
         for i in range(lo, hi):
-            uv[2 * i] = a0 * uT[i] + a2 * vT[i] + a3 * aT[i]
-            uv[2 * i + 1] = a1 * uT[i] + a4 * vT[i] + a5 * aT[i]
+            pu_T[i] = a0 * uT[i] + a2 * vT[i] + a3 * aT[i]
+            pv_T[i] = a1 * uT[i] + a4 * vT[i] + a5 * aT[i]
         for i in range(lo, hi):
-            s = force_T[i]
-            for k in range(csr_ptr[i], csr_ptr[i + 1]):
-                j = csr_idx[k]
-                s += mc_val[2 * k] * uv[2 * j] + mc_val[2 * k + 1] * uv[2 * j + 1]
-            rhs[i] = s
+            rhs[i] = force_T[i]
+        for d in range(dia_offsets.size):
+            # the rows i of the active range whose column i + o is in it too (the predictors
+            # are zero outside it); unsigned indices, as above, so the loop vectorises (a
+            # negative offset wraps around modulo 2^64 and the sum lands on the column)
+            o = dia_offsets[d]
+            i0 = max(act_lo, act_lo - o)
+            i1 = min(act_hi, act_hi - o)
+            if i0 >= i1:
+                continue
+            o_u = np.uint64(o)
+            m_d = dia_mc[d, 0]
+            c_d = dia_mc[d, 1]
+            for i in range(np.uint64(i0), np.uint64(i1)):
+                rhs[i] += m_d[i] * pu_T[i + o_u] + c_d[i] * pv_T[i + o_u]
         for w in range(nW):
             if wheel_dof[w] < 0:
                 for q in range(4):
@@ -480,7 +473,7 @@ def _integrate_steps(
         if timers is not None:
             c1 = _cycles()
             timers[0] += c1 - c0
-        skyline_solve_block(sky_first, sky_ptr, sky_val, rhs, lo)
+        band_solve_block(band_lower, diag_inv, rhs, lo)
         if timers is not None:
             c2 = _cycles()
             timers[1] += c2 - c1
@@ -523,6 +516,18 @@ def _integrate_steps(
             dprev[v] = uT[sd] - (uT[bdof] if bdof >= 0 else 0.0)
             vprev[v] = vT[sd] - (vT[bdof] if bdof >= 0 else 0.0)
             aprev[v] = aT[sd] - (aT[bdof] if bdof >= 0 else 0.0)
+        # each unknown's compliance columns, looked up once a step: where each starts in the
+        # values, its first row and its length (0: no column, or a zero shape value)
+        for ii in range(nl):
+            for r in range(4):
+                q_ = bd[ii, r]
+                c = col_of_dof[q_] if q_ >= 0 and bc[ii, r] != 0.0 else -1
+                if c < 0:
+                    cc[ii, r, 2] = 0
+                else:
+                    cc[ii, r, 0] = col_ptr[c]
+                    cc[ii, r, 1] = col_first[c]
+                    cc[ii, r, 2] = col_ptr[c + 1] - col_ptr[c]
         for jj in range(nl):
             for ii in range(nl):
                 s = 0.0
@@ -531,14 +536,10 @@ def _integrate_steps(
                     if p_ < 0 or bc[jj, q] == 0.0:
                         continue
                     for r in range(4):
-                        q_ = bd[ii, r]
-                        if q_ < 0 or bc[ii, r] == 0.0:
-                            continue
-                        s += (
-                            bc[jj, q]
-                            * bc[ii, r]
-                            * _kinv(p_, q_, col_of_dof, col_first, col_ptr, col_val)
-                        )
+                        # inv(Keff)[p_, bd[ii, r]]: zero outside the column's window
+                        off = p_ - cc[ii, r, 1]
+                        if off >= 0 and off < cc[ii, r, 2]:
+                            s += bc[jj, q] * bc[ii, r] * col_val[cc[ii, r, 0] + off]
                 if jj < nH and ii < nH:
                     s += KVinv[wheel_dof[hw[jj]], wheel_dof[hw[ii]]]
                 A[jj, ii] = s
