@@ -143,16 +143,21 @@ def main() -> None:
         r = c.post("/studies", json=body)
         r.raise_for_status()
         sid = r.json()["id"]
+        refused = []  # polls answered with an error (503: storage busy while settling)
         while True:
-            st = c.get(f"/studies/{sid}").json()
+            r = c.get(f"/studies/{sid}")
+            if r.status_code != 200:
+                refused.append(f"{r.status_code} {r.text[:120]}")
+                time.sleep(2.0)
+                continue
+            st = r.json()
             if st["status"] in ("succeeded", "failed", "cancelled"):
                 break
             time.sleep(0.5)
         wall = time.monotonic() - t0
         windows = st["windows"]
-        workers_seen = {
-            c.get(f"/jobs/{w['job_id']}").json()["worker_id"] for w in windows
-        }
+        window_jobs = [c.get(f"/jobs/{w['job_id']}").json() for w in windows]
+        workers_seen = {j["worker_id"] for j in window_jobs}
         solver_s = st["timing"]["solver_s"]
         modelled = sum(w["model_to_m"] - w["model_from_m"] for w in windows)
         cpu_min = wall * args.workers / 60.0
@@ -174,6 +179,9 @@ def main() -> None:
               f"{100 * (1 - solver_s / max(wall * args.workers, 1e-9)):.0f} % of wall x workers")
         print(f"rail modelled: {modelled / 1000:.2f} km for {args.km:g} km studied "
               f"(margins: +{100 * (modelled / length - 1):.0f} %)")
+        last = max(j["finished_at"] for j in window_jobs)
+        print(f"windows done {last}, study settled {st['timing']['finished_at']}; polls refused: "
+              f"{len(refused)}" + (f" (first: {refused[0]})" if refused else ""))
     finally:
         c.close()
         server.send_signal(signal.SIGTERM)

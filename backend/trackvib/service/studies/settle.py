@@ -22,11 +22,14 @@ supervisor, the Celery sweeper), which then notify the queue of the released ids
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
+import numpy as np
 from sqlalchemy import func, select, update
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, defer
 
 from trackvib.service.alerts import lifecycle as alerts
 from trackvib.service.core import arrays, solver_adapter
@@ -73,9 +76,9 @@ def release_waves(session: Session, settings) -> list[int]:
     return lifecycle.release(session, list(ids))
 
 
-def live_status(jobs: list[JobRow]) -> str:
-    """The status of a study whose windows have not all finished."""
-    started = any(j.status not in WAITING for j in jobs)
+def live_status(statuses: Sequence[str]) -> str:
+    """The status of a study whose windows have not all finished, from their statuses."""
+    started = any(s not in WAITING for s in statuses)
     return JobStatus.RUNNING.value if started else JobStatus.QUEUED.value
 
 
@@ -96,9 +99,12 @@ def settle(session: Session, study_id: int) -> str | None:
         return None
     if study.status in FINAL:
         return study.status
-    jobs = list(session.scalars(select(JobRow).where(JobRow.study_id == study_id)).all())
-    if not jobs or any(j.status not in FINAL for j in jobs):
-        status = live_status(jobs)
+    # the statuses alone until every window has finished: settling runs after each window's
+    # outcome and at each poll, and loading every job row each time made a study's settling
+    # grow with the square of its windows
+    statuses = session.scalars(select(JobRow.status).where(JobRow.study_id == study_id)).all()
+    if not statuses or any(s not in FINAL for s in statuses):
+        status = live_status(statuses)
         if status != study.status:
             session.execute(
                 update(StudyRow)
@@ -118,7 +124,8 @@ def settle(session: Session, study_id: int) -> str | None:
     session.refresh(study)
     if won != 1:
         return study.status
-    _finish(session, study, jobs)
+    query = select(JobRow).where(JobRow.study_id == study_id).options(defer(JobRow.limits))
+    _finish(session, study, list(session.scalars(query).all()))
     return study.status
 
 
@@ -152,18 +159,33 @@ ENVELOPE_OF = {
 }
 
 
-def _chainage_of(quantity: str, sec: dict[str, Any], env: dict[str, Any]) -> float | None:
+def _chainage_of(quantity: str, sec: dict[str, Any], env: dict[str, np.ndarray]) -> float | None:
+    """Where a check's worst value lies, m: the section's own *_at_m key, else the first
+    largest value of the quantity's envelope inside ``[start_m, end_m)`` of the section
+    (``env``: ``numeric_envelopes``, x_m ascending)."""
     at = sec.get(AT_KEYS.get(quantity, ""))
     if isinstance(at, int | float):
         return float(at)
     channel = ENVELOPE_OF.get(quantity)
-    if channel is None or not env.get("x_m"):
+    x = env.get("x_m")
+    values = env.get(channel or "")
+    if channel is None or x is None or values is None or not x.size:
         return None
-    best, where = None, None
-    for x, v in zip(env["x_m"], env.get(channel) or [], strict=False):
-        if v is not None and sec["start_m"] <= x < sec["end_m"] and (best is None or v > best):
-            best, where = v, x
-    return where
+    lo, hi = np.searchsorted(x, [sec["start_m"], sec["end_m"]], side="left")
+    part = values[lo:hi]
+    if not part.size or np.isnan(part).all():
+        return None
+    return float(x[lo + int(np.nanargmax(part))])
+
+
+def numeric_envelopes(env: dict[str, Any]) -> dict[str, np.ndarray]:
+    """A run's stitched envelopes as float arrays (a missing value: NaN), read once per run
+    instead of walking the lists for every check (100 km: 2,800 checks of 166,000 sleepers)."""
+    return {
+        name: np.array([np.nan if v is None else v for v in values], dtype=float)
+        for name, values in env.items()
+        if isinstance(values, list)
+    }
 
 
 def _window_job(windows, jobs: list[JobRow], chainage: float | None, sec: dict) -> int:
@@ -247,6 +269,10 @@ class _RunChecks:
     stats: dict[str, dict[str, Any]]
     primary: int
 
+    @cached_property
+    def env_numeric(self) -> dict[str, np.ndarray]:
+        return numeric_envelopes(self.env)
+
     def entry(
         self, session: Session, sec: dict[str, Any], rows: list[tuple[CheckRow, checks.Check, int]]
     ) -> dict[str, Any]:
@@ -266,7 +292,7 @@ class _RunChecks:
                 statistics.probabilistic_level(s, threshold) for s in entry["statistics"].values()
             )
         for chk in chks:
-            at = _chainage_of(chk.quantity, sec, env)
+            at = _chainage_of(chk.quantity, sec, self.env_numeric)
             crow = check_row(
                 chk,
                 _window_job(self.windows, self.run_jobs, at, sec),

@@ -7,7 +7,7 @@ from datetime import datetime
 from typing import Any
 
 from sqlalchemy import select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, defer
 
 from trackvib.service.core import arrays
 from trackvib.service.core.models import JobRow, StudyRow, utcnow
@@ -26,9 +26,10 @@ def _jobs(session: Session, study_id: int) -> list[JobRow]:
     """A study's window jobs sample by sample, run by run, window by window (the queue holds
     them window by window: create.job_order)."""
     order = (JobRow.sample_index, JobRow.run_index, JobRow.window_index, JobRow.id)
-    return list(
-        session.scalars(select(JobRow).where(JobRow.study_id == study_id).order_by(*order)).all()
-    )
+    query = select(JobRow).where(JobRow.study_id == study_id).order_by(*order)
+    # each job's snapshot of the limit set is not read here (the study holds its own): a
+    # 400-window study decoded 400 copies at every poll
+    return list(session.scalars(query.options(defer(JobRow.limits))).all())
 
 
 def _run_entry(r: int, run: dict[str, Any]) -> dict[str, Any]:
