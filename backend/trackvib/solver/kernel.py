@@ -24,10 +24,10 @@ from numba.extending import intrinsic
 from .skyline import band_solve_block
 
 # The phases of a step that ``integrate_steps(..., timers=...)`` times (``timers[k]``: CPU
-# cycles spent in phase k): the banded products of the Newmark right-hand side, the skyline
-# substitutions, the vehicle's dense products, the compliance columns (the contact matrix
-# read from them and the track corrected by them), the contact Newton, and the rest (Newmark
-# update, envelopes, outputs).
+# cycles spent in phase k): the products of the Newmark right-hand side (by diagonals), the
+# substitutions on the factor's band, the vehicle's dense products, the compliance columns
+# (the contact matrix read from them and the track corrected by them), the contact Newton,
+# and the rest (Newmark update, envelopes, outputs).
 PHASES = ("products", "substitutions", "vehicle", "compliance columns", "contact Newton", "rest")
 
 
