@@ -415,13 +415,14 @@ def test_limit_sets_view_create_edit(page, server, artifacts):
 
 
 def test_jobs_list_progress_cancel_delete(page, server, artifacts):
-    # long enough to be still running when the cancel arrives, also on a loaded machine (a
-    # 4 s run once finished first): 10 s at 60 km/h is 167 m of travel; it is cancelled
+    # long enough to be still running when the cancel arrives, also on an idle machine with a
+    # faster solver (a 4 s run once finished first, and so did a 10 s run once the step got
+    # 2.5 times faster): 25 s at 60 km/h is 417 m of travel; it is cancelled
     long_job = {
         **WEAK_SCENARIO,
-        "duration_s": 10.0,
-        "track_length_m": 260,
-        "sections": [{"id": "L1", "label": "long run", "start_m": 0, "end_m": 260}],
+        "duration_s": 25.0,
+        "track_length_m": 520,
+        "sections": [{"id": "L1", "label": "long run", "start_m": 0, "end_m": 520}],
     }
     job = server.api.post("/jobs", json={"scenario": long_job, "label": "long run"}).json()
     jid = job["id"]
