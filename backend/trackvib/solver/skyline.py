@@ -114,6 +114,30 @@ def _skyline_cholesky(first, ptr, a):
     return -1
 
 
+@numba.njit(cache=True, inline="always")
+def _forward_row(lower, diag_inv, x, off, i):
+    """Row i (unsigned) of ``band_forward`` alone: its terms from the farthest column inside
+    the matrix to the nearest."""
+    w = np.uint64(lower.shape[1] - PAD)
+    p = np.uint64(PAD)
+    s = x[off + i]
+    for d in range(w - min(i, w), w):
+        s -= lower[i, p + d] * x[off + i - w + d]
+    x[off + i] = s * diag_inv[i]
+
+
+@numba.njit(cache=True, inline="always")
+def _back_row(lower, diag_inv, x, off, i):
+    """Row i of ``band_back`` alone: its terms from the farthest row of L^T inside the matrix
+    to the nearest."""
+    n = lower.shape[0]
+    w = lower.shape[1] - PAD
+    s = x[off + np.uint64(i)]
+    for d in range(max(i + w - n + 1, 0), w):
+        s -= lower[i + w - d, PAD + d] * x[off + np.uint64(i + w - d)]
+    x[off + np.uint64(i)] = s * diag_inv[i]
+
+
 @numba.njit(cache=True)
 def band_forward(lower, diag_inv, x, off, start):
     """Solve L y = b in place on ``x[off:off + n]``, rows from ``start`` on (the entries
@@ -128,10 +152,7 @@ def band_forward(lower, diag_inv, x, off, start):
     p = np.uint64(PAD)
     i = start
     while i < n and i < w:
-        s = x[off + i]
-        for d in range(w - i, w):
-            s -= lower[i, p + d] * x[off + i - w + d]
-        x[off + i] = s * diag_inv[i]
+        _forward_row(lower, diag_inv, x, off, i)
         i += np.uint64(1)
     while i + np.uint64(GROUP) <= n:
         i1, i2, i3 = i + np.uint64(1), i + np.uint64(2), i + np.uint64(3)
@@ -163,10 +184,7 @@ def band_forward(lower, diag_inv, x, off, start):
         x[off + i3] = x3
         i += np.uint64(GROUP)
     while i < n:
-        s = x[off + i]
-        for d in range(w):
-            s -= lower[i, p + d] * x[off + i - w + d]
-        x[off + i] = s * diag_inv[i]
+        _forward_row(lower, diag_inv, x, off, i)
         i += np.uint64(1)
 
 
@@ -180,10 +198,7 @@ def band_back(lower, diag_inv, x, off):
     w = lower.shape[1] - PAD
     i = n - 1
     while i >= 0 and i + w >= n:
-        s = x[off + np.uint64(i)]
-        for d in range(i + w - n + 1, w):
-            s -= lower[i + w - d, PAD + d] * x[off + np.uint64(i + w - d)]
-        x[off + np.uint64(i)] = s * diag_inv[i]
+        _back_row(lower, diag_inv, x, off, i)
         i -= 1
     while i >= GROUP - 1:
         ui = np.uint64(i)
@@ -218,10 +233,7 @@ def band_back(lower, diag_inv, x, off):
         x[off + i3] = x3
         i -= GROUP
     while i >= 0:
-        s = x[off + np.uint64(i)]
-        for d in range(w):
-            s -= lower[i + w - d, PAD + d] * x[off + np.uint64(i + w - d)]
-        x[off + np.uint64(i)] = s * diag_inv[i]
+        _back_row(lower, diag_inv, x, off, i)
         i -= 1
 
 

@@ -166,10 +166,9 @@ def _chainage_of(quantity: str, sec: dict[str, Any], env: dict[str, np.ndarray])
     at = sec.get(AT_KEYS.get(quantity, ""))
     if isinstance(at, int | float):
         return float(at)
-    channel = ENVELOPE_OF.get(quantity)
     x = env.get("x_m")
-    values = env.get(channel or "")
-    if channel is None or x is None or values is None or not x.size:
+    values = env.get(ENVELOPE_OF.get(quantity, ""))
+    if x is None or values is None or not x.size:
         return None
     lo, hi = np.searchsorted(x, [sec["start_m"], sec["end_m"]], side="left")
     part = values[lo:hi]
