@@ -103,27 +103,35 @@ def shared_columns(
     """``inverse_columns``, with the columns already computed for the factor ``key``
     (``share``: the factor's content key) taken from the shared store and only the others
     solved. Each column is solved alone from its unit vector, so the result is bit for bit
-    ``inverse_columns``'s. A None key (or sharing off) solves them all."""
+    ``inverse_columns``'s. A None key (or sharing off) solves them all.
+
+    The store keeps the columns in the block's own numbering (DOFs and first rows less
+    ``offset``): a block equal in content to another one elsewhere on the track, or on another
+    window's, has the same factor and shares its columns too."""
     if key is None or not share.STORE.enabled:
         return inverse_columns(factor, dofs, n, progress, offset)
     dofs = np.asarray(dofs, dtype=np.int64)
+    local = dofs - offset
     stored = share.STORE.get("columns", key)
     if stored is None:  # none solved yet: solve them all, keep a frozen copy
         out = inverse_columns(factor, dofs, n, progress, offset)
         _, firsts, ptr, values = out
-        order = np.argsort(dofs, kind="stable")
-        kept = (dofs[order], firsts[order], ptr[:-1][order], np.diff(ptr)[order], values.copy())
+        order = np.argsort(local, kind="stable")
+        kept = (
+            local[order], firsts[order] - offset, ptr[:-1][order], np.diff(ptr)[order],
+            values.copy(),
+        )
         share.STORE.put("columns", key, share.freeze(kept), share.n_bytes(kept))
         return out
     have, firsts, starts, lengths, values = stored  # sorted by DOF
-    at = np.minimum(np.searchsorted(have, dofs), max(have.size - 1, 0))
-    missing = dofs[have[at] != dofs] if have.size else dofs
+    at = np.minimum(np.searchsorted(have, local), max(have.size - 1, 0))
+    missing = dofs[have[at] != local] if have.size else dofs
     if missing.size:  # solve the others, add them to the store
         _, m_first, m_ptr, m_values = inverse_columns(factor, missing, n, progress, offset)
-        merged = _merge(stored, missing, m_first, m_ptr, m_values)
+        merged = _merge(stored, missing - offset, m_first - offset, m_ptr, m_values)
         share.STORE.put("columns", key, share.freeze(merged), share.n_bytes(merged))
         have, firsts, starts, lengths, values = merged
-        at = np.searchsorted(have, dofs)
+        at = np.searchsorted(have, local)
     col_of_dof = -np.ones(n, dtype=np.int64)
     col_of_dof[dofs] = np.arange(dofs.size)
     if not dofs.size:
@@ -131,7 +139,7 @@ def shared_columns(
     ln = lengths[at]
     ptr = np.concatenate([[0], np.cumsum(ln)]).astype(np.int64)
     gather = np.repeat(starts[at] - ptr[:-1], ln) + np.arange(ptr[-1])
-    return col_of_dof, firsts[at].copy(), ptr, values[gather]
+    return col_of_dof, firsts[at] + offset, ptr, values[gather]
 
 
 def _merge(stored: tuple, dofs: np.ndarray, firsts: np.ndarray, ptr: np.ndarray, values):

@@ -245,20 +245,27 @@ def kernel_inputs(model: Model, progress: Callable[[float], None] | None = None)
     the compliance columns."""
     progress = progress or (lambda f: None)
     nm = run_constants(model)
-    key = factor_key(model, nm, "whole", 0, model.track.n_dofs)
+    key = factor_key(model, nm)
     factor = shared_factor(key, lambda: factorize(effective_matrix(model.track, nm)))
     progress(0.2)
     comp = track_compliance(model, factor, lambda f: progress(0.2 + 0.8 * f), key)
     return _inputs(model, nm, factor, comp)
 
 
-def factor_key(model: Model, nm: NewmarkConstants, what: str, lo: int, hi: int) -> str | None:
-    """The content key of the effective matrix's factor of the DOFs ``lo:hi`` (``what``:
-    "whole" track or a segment's "block"): the track's key, the range and the Newmark
-    constants (None: the track has no key)."""
+def factor_key(model: Model, nm: NewmarkConstants) -> str | None:
+    """The content key of the whole track's effective matrix's factor: the track's key and the
+    Newmark constants (None: the track has no key)."""
     if model.track_key is None:
         return None
-    return share.content_key("factor", model.track_key, what, lo, hi, tuple(nm))
+    return share.content_key("factor", model.track_key, "whole", tuple(nm))
+
+
+def block_key(block: sp.csr_matrix) -> str:
+    """The content key of a segment's effective block and its factor: the block's entries
+    (its Newmark constants are in them). Equal stretches of track assemble equal blocks bit
+    for bit wherever they lie (``mesh.LENGTH_DECIMALS``), so the segments of a uniform track,
+    and of the other windows on it, share a few factors and their compliance columns."""
+    return share.content_key("block", block.shape, block.indptr, block.indices, block.data)
 
 
 def shared_factor(key: str | None, make: Callable[[], SkylineFactor]) -> SkylineFactor:
@@ -328,8 +335,9 @@ def segment_inputs(
     columns)`` is called after the factorisation and every 256 compliance columns."""
     a = seg.active
     lo, hi = a.dof_lo, a.dof_hi
-    key = factor_key(model, whole.nm, "block", lo, hi)
-    block = shared_factor(key, lambda: factorize(effective_block(model.track, whole.nm, lo, hi)))
+    matrix = effective_block(model.track, whole.nm, lo, hi)
+    key = block_key(matrix)
+    block = shared_factor(key, lambda: factorize(matrix))
     if progress is not None:
         progress(0.0)
     track = model.track

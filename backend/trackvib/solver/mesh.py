@@ -14,6 +14,12 @@ import numpy as np
 
 from .properties import Region, TrackProperties
 
+# Element lengths are kept to the picometre (chosen): the differences of the node chainages
+# vary in their last bits with the chainage, rounded they are equal bit for bit for equal bays
+# anywhere on the line, so equal stretches of track assemble equal matrices and the moving
+# window's segments share their factors (integration.block_key). 1e-12 m changes no figure.
+LENGTH_DECIMALS = 12
+
 
 def props_at(regions: list[Region], x: float) -> TrackProperties:
     for r in reversed(regions):  # later regions (sections) override the base track
@@ -147,7 +153,7 @@ def build_mesh(length_m: float, regions: list[Region]) -> TrackMesh:
         length_m=length_m,
         node_x_m=node_x,
         element_nodes=np.stack([np.arange(n_el), np.arange(1, n_el + 1)], axis=1),
-        element_length_m=np.diff(node_x),
+        element_length_m=np.round(np.diff(node_x), LENGTH_DECIMALS),
         sleeper_x_m=sleepers,
         sleeper_node=sleeper_node,
         rail_w_dof=w_dof,

@@ -7,8 +7,10 @@ irregularity, which a worker runs one after another on the same window, can reus
 
 A small LRU store, bounded in entries and bytes, keyed by a content hash of exactly what
 determines each piece: the track (``content_key`` of the assembly's inputs), a segment's
-factor (the track, its active DOF range and the Newmark constants) and its compliance columns
-(the factor, one entry per column's DOF). What it holds is read-only (``freeze``); arrays that
+factor (its effective block's entries: equal stretches of track give equal blocks wherever
+they lie, so the segments of a uniform track and of the other windows on it share a few
+factors) and its compliance columns (the factor, one entry per column's DOF in the block's
+numbering). What it holds is read-only (``freeze``); arrays that
 the compiled kernel receives are handed out as copies, so that numba sees the same array types
 as without sharing. Results are bit for bit those of a run without it (tests/test_share.py).
 """
