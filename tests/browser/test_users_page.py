@@ -34,7 +34,9 @@ def _cell(page, testid: str) -> str:
 def test_admin_creates_a_user_changes_its_role_disables_it_and_revokes_a_token(page, server):
     SHOTS.mkdir(parents=True, exist_ok=True)
     api = server.api
-    assert page.is_visible("[data-testid=nav-users]")
+    # the entry shows once the service's roles are loaded too, which may come after the name
+    # in the top bar (the login's wait): wait for it, do not read it at once
+    page.wait_for_selector("[data-testid=nav-users]", state="visible")
     page.click("[data-testid=nav-users]")
     page.wait_for_selector("[data-testid=users-table]")
     # the users the service has, with their roles
