@@ -177,8 +177,8 @@ def main() -> None:
               f"stitching): {100 * (wall * args.workers - solver_s) / max(solver_s, 1e-9):.0f} %"
               f" of the solver time, an overhead share of "
               f"{100 * (1 - solver_s / max(wall * args.workers, 1e-9)):.0f} % of wall x workers")
-        print(f"rail modelled: {modelled / 1000:.2f} km for {args.km:g} km studied "
-              f"(margins: +{100 * (modelled / length - 1):.0f} %)")
+        print(f"rail modelled: {modelled / 1000:.2f} km for {args.km:g} km studied x "
+              f"{args.runs} run(s) (margins: +{100 * (modelled / (length * args.runs) - 1):.0f} %)")
         last = max(j["finished_at"] for j in window_jobs)
         print(f"windows done {last}, study settled {st['timing']['finished_at']}; polls refused: "
               f"{len(refused)}" + (f" (first: {refused[0]})" if refused else ""))
