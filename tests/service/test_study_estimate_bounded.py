@@ -52,10 +52,10 @@ def test_an_estimate_of_120_km_and_10_runs_checks_a_bounded_number_of_scenarios(
     )
     assert r.status_code == 200, r.text[:500]
     est = r.json()
-    assert est["jobs"] == est["windows"] * len(RUNS) and est["windows"] >= 60
-    # a handful of window shapes per run (the inner windows' one or two lengths on each of the
-    # two tracks, the first and last windows, the two at the section change), not one check
-    # per window x run
+    assert est["jobs"] == est["windows"] * len(RUNS) and est["windows"] >= 120
+    # a handful of window shapes per run (three sleeper-grid phases of the 1000 m windows on
+    # each of the two tracks, the first and last windows, the two at the section change),
+    # not one check per window x run
     assert len(counted) <= 12 * len(RUNS), len(counted)
     assert est["solver_seconds"] > 0
 

@@ -52,17 +52,14 @@ MAX_SETTLE_M = 200.0
 # Default window own stretch (chosen, assumed): a quarter of the range, so that a study spreads
 # over a few workers, but at least MIN_DEFAULT_WINDOW_M and at most DEFAULT_WINDOW_M. The solver
 # integrates only the track near the vehicle (solver/active.py), so a window's cost grows with
-# its length, not its square, and long windows pay the margins (~180 m for the coach at
-# 120 km/h, ~270 m with the CC 2600) less often: at 2000 m they add 9-13 % of rail, at 1000 m
-# 18-27 %. 10 km of four runs (bench/study_bench.py --runs 4) took 191 s in 1900 m windows
-# against 231 s in 1000 m ones (2026-12-21, the same hour). A 2000 m window of the coach at
-# 120 km/h is ~270,000 steps, ~15 s wall on this shared 2-core machine.
-DEFAULT_WINDOW_M = 2000.0
+# its length, not its square: long windows pay the margins (~180 m for the coach at 120 km/h)
+# less often. A 1000 m window of the coach at 120 km/h is ~140,000 steps, ~10 s wall on this
+# shared 2-core machine (bench/study_core_bench.py).
+DEFAULT_WINDOW_M = 1000.0
 MIN_DEFAULT_WINDOW_M = 250.0
 DEFAULT_WINDOWS = 4
 # Simulated time a default window may take for the slowest run, s (chosen, assumed): below the
-# solver's 120 s cap on one run (resolve.MAX_DURATION_S), so slow trains get shorter windows
-# (a window may come out up to one sleeper spacing longer: plan_windows's edges).
+# solver's 120 s cap on one run (resolve.MAX_DURATION_S), so slow trains get shorter windows.
 MAX_WINDOW_RUN_S = 100.0
 MIN_WINDOW_M = 20.0  # the shortest own stretch (the study schema's lower bound)
 
@@ -236,17 +233,11 @@ def plan_windows(
     sleeper_spacing_m: float = 0.6,
     slowest_speed_kmh: float | None = None,
 ) -> WindowPlan:
-    """Split ``[from_m, to_m)`` into n = ceil(length / window_m) windows; the last ends
-    exactly at ``to_m``. Each models its stretch plus the margins, its ends rounded outwards to
-    the sleeper grid from chainage 0 (sleepers at (k + 1/2) spacing), so every window and a
-    single run over the range put the sleepers at the same chainages.
-
-    An asked ``window_m`` gives n equal windows. The planner's own (``default_window_m``) puts
-    the inner edges on whole sleeper spacings from ``from_m``, each the nearest to an equal
-    split's (a window is then less than one spacing longer or shorter than an equal share):
-    the inner windows all lie alike on the grid, with one phase and one or two lengths, so
-    they share their scenario checks (``service/studies/create.shape_key``) and the solver's
-    prepared pieces (``solver/share.py``)."""
+    """Split ``[from_m, to_m)`` into n = ceil(length / window_m) equal windows (the last ends
+    exactly at ``to_m``; ``window_m`` default: ``default_window_m``); each models its stretch
+    plus the margins, its ends rounded outwards to the sleeper grid from chainage 0 (sleepers
+    at (k + 1/2) spacing), so every window and a single run over the range put the sleepers at
+    the same chainages."""
     if not to_m > from_m:
         raise ValueError(f"to_m ({to_m:g} m) must be greater than from_m ({from_m:g} m)")
     w = (
@@ -257,13 +248,8 @@ def plan_windows(
     if not w > 0:
         raise ValueError(f"window_m must be positive, got {window_m!r}")
     n = max(1, math.ceil((to_m - from_m) / w * (1 - 1e-12)))
+    edges = [from_m + (to_m - from_m) * i / n for i in range(n)] + [to_m]
     s = sleeper_spacing_m
-    if window_m is None:
-        share = (to_m - from_m) / n / s  # an equal split's window, in spacings
-        inner = [round(from_m + round(i * share) * s, 9) for i in range(1, n)]
-    else:
-        inner = [from_m + (to_m - from_m) * i / n for i in range(1, n)]
-    edges = [from_m, *inner, to_m]
     windows = []
     for i in range(n):
         a, b = edges[i], edges[i + 1]
