@@ -138,7 +138,8 @@ def main() -> None:
                 "runs": study_runs(args.runs, args.speed_kmh, args.second_speed_kmh)}
         if args.window_m:
             body["window_m"] = args.window_m
-        est = c.post("/studies/estimate", json=body).json()
+        r_est = c.post("/studies/estimate", json=body)  # a refusal is printed, not fatal
+        est = r_est.json() if r_est.status_code == 200 else None
         t0 = time.monotonic()
         r = c.post("/studies", json=body)
         r.raise_for_status()
@@ -167,7 +168,8 @@ def main() -> None:
         print(f"study {sid}: {st['status']}, {len(windows)} windows of {st['window_m']:g} m "
               f"(run-in {st['margins']['run_in_m']:.1f} m, run-out "
               f"{st['margins']['run_out_m']:.1f} m), on {len(workers_seen)} workers")
-        print(f"estimated before submitting: {est['expected_seconds']:.0f} s wall")
+        print(f"estimated before submitting: {est['expected_seconds']:.0f} s wall" if est else
+              f"no estimate: {r_est.status_code} {r_est.text[:300]}")
         print(f"wall time: {wall:.1f} s  (targets on 2 cores: 10 km, 1 run in at most 180 s; "
               "100 km, 4 runs in at most 600 s)")
         print(f"km per CPU-minute: {args.km / cpu_min:.2f} "
