@@ -54,6 +54,7 @@ def tiny_track(rng, damped: bool):
     K[np.diag_indices(N_T)] += rng.uniform(1e5, 1e6, N_T)
     M = np.diag(rng.uniform(10.0, 50.0, N_T))
     M[0, 1] = M[1, 0] = 2.0  # a consistent-mass-like coupling
+    M[2, 5] = M[5, 2] = 1.5  # a coupling alone on its diagonal (stored by its entries)
     C = 1e-4 * K + 0.5 * M if damped else np.zeros((N_T, N_T))
     return K, M, C
 
@@ -338,20 +339,30 @@ def test_profiling_timers_count_every_phase_and_change_no_result():
 def test_diagonals_hold_every_entry_of_m_and_c_once():
     """M and C by diagonals (the kernel's right-hand side) rebuild both matrices exactly,
     duplicates summed as a CSR matrix sums them, and have a diagonal for every offset that
-    either uses."""
+    either uses: the well-filled diagonals stored whole, the sparse ones by their entries."""
     rng = np.random.default_rng(5)
     n = 12
     rows = rng.integers(0, n, 60)
     cols = np.clip(rows + rng.integers(-3, 4, 60), 0, n - 1)
-    M = sp.coo_matrix((rng.normal(size=60), (rows, cols)), shape=(n, n))  # with duplicates
+    rows = np.concatenate([rows, [1]])  # one entry alone on its diagonal: stored by entries
+    cols = np.concatenate([cols, [1 + 8]])
+    M = sp.coo_matrix((rng.normal(size=61), (rows, cols)), shape=(n, n))  # with duplicates
     C = sp.coo_matrix((rng.normal(size=5), (rows[:5], rows[:5])), shape=(n, n))
-    offsets, values = diagonals(M, C)
+    offsets, dense, whole, ptr, entry_rows, entry_vals = diagonals(M, C)
     assert set(offsets) == set((cols - rows).tolist()) | {0}
+    assert np.all(np.diff(offsets) > 0)
+    assert dense[offsets == 0] >= 0 and dense[offsets == 8] == -1
     for k, A in enumerate((M, C)):
         rebuilt = np.zeros((n, n))
         for d, o in enumerate(offsets):
-            i = np.arange(max(0, -o), min(n, n - o))
-            rebuilt[i, i + o] = values[d, k, i]
+            if dense[d] >= 0:
+                assert ptr[d] == ptr[d + 1]
+                i = np.arange(max(0, -o), min(n, n - o))
+                rebuilt[i, i + o] = whole[dense[d], k, i]
+            else:
+                i = entry_rows[ptr[d] : ptr[d + 1]]
+                assert np.all(np.diff(i) > 0)
+                rebuilt[i, i + o] += entry_vals[ptr[d] : ptr[d + 1], k]
         expected = sp.csr_matrix(A)
         expected.sum_duplicates()
         assert np.array_equal(rebuilt, expected.toarray())

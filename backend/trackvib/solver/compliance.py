@@ -118,7 +118,10 @@ def shared_columns(
         _, firsts, ptr, values = out
         order = np.argsort(local, kind="stable")
         kept = (
-            local[order], firsts[order] - offset, ptr[:-1][order], np.diff(ptr)[order],
+            local[order],
+            firsts[order] - offset,
+            ptr[:-1][order],
+            np.diff(ptr)[order],
             values.copy(),
         )
         share.STORE.put("columns", key, share.freeze(kept), share.n_bytes(kept))

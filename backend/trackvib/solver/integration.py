@@ -129,16 +129,35 @@ def effective_block(track: TrackModel, nm: NewmarkConstants, lo: int, hi: int) -
     ).tocsr()
 
 
-def diagonals(M, C) -> tuple[np.ndarray, np.ndarray]:
-    """``TrackMatrices.dia_offsets`` and ``dia_mc`` from sparse M and C (n x n): every
-    diagonal on which either has an entry."""
+# A diagonal of M and C with entries on at least this share of the rows is stored whole (one
+# vectorised pass); a sparser one by its entries (the ballast's shear coupling, 10 rows apart,
+# has one a bay). Assumed: chosen by timing the reference step (``bench/solver_bench.py
+# --profile``).
+DENSE_DIAGONAL_FILL = 0.3
+
+
+def diagonals(M, C) -> tuple[np.ndarray, ...]:
+    """``TrackMatrices``' diagonals of sparse M and C (n x n): every diagonal on which either
+    has an entry (``dia_offsets``, ascending), the dense ones whole (``dia_dense``, ``dia_mc``)
+    and the others by their entries (``dia_ptr``, ``dia_rows``, ``dia_vals``)."""
     M, C = (_summed(A) for A in (M, C))
     n = M.shape[0]
     offsets = np.unique(np.concatenate([M.col - M.row, C.col - C.row])).astype(np.int64)
     values = np.zeros((offsets.size, 2, n))
     for k, A in enumerate((M, C)):
         values[np.searchsorted(offsets, A.col - A.row), k, A.row] = A.data
-    return offsets, values
+    used = (values[:, 0] != 0.0) | (values[:, 1] != 0.0)
+    dense = used.sum(axis=1) >= DENSE_DIAGONAL_FILL * n
+    dense_slot = np.where(dense, np.cumsum(dense) - 1, -1).astype(np.int64)
+    rows = [
+        np.flatnonzero(used[d]) if not dense[d] else np.empty(0, np.int64)
+        for d in range(offsets.size)
+    ]
+    ptr = np.concatenate([[0], np.cumsum([r.size for r in rows])]).astype(np.int64)
+    entry_rows = np.concatenate(rows).astype(np.int64)
+    entry_diag = np.repeat(np.arange(offsets.size), [r.size for r in rows])
+    entry_vals = np.ascontiguousarray(values[entry_diag, :, entry_rows])
+    return offsets, dense_slot, values[dense], ptr, entry_rows, entry_vals
 
 
 def _summed(A):

@@ -107,20 +107,29 @@ class NewtonSettings(NamedTuple):
 
 
 class TrackMatrices(NamedTuple):
-    """The linear track: M and C by diagonals (``dia_offsets``, sorted; ``dia_mc[d, 0, i]``,
-    ``dia_mc[d, 1, i]``: M and C at row i, column i + dia_offsets[d], ``diagonals``), the
-    gravity force vector (N), the effective matrix's factor in band form (``SkylineFactor``'s
-    ``lower``, ``diag_inv``), and the self-weight displacements ``u_ref`` (m) that
-    the outputs are measured from.
+    """The linear track: M and C by diagonals, the gravity force vector (N), the effective
+    matrix's factor in band form (``SkylineFactor``'s ``lower``, ``diag_inv``), and the
+    self-weight displacements ``u_ref`` (m) that the outputs are measured from.
+
+    The diagonals (``integration.diagonals``): ``dia_offsets`` (ascending); a diagonal d with
+    ``dia_dense[d] = s >= 0`` is stored whole, ``dia_mc[s, 0, i]`` and ``dia_mc[s, 1, i]`` being
+    M and C at row i, column i + dia_offsets[d]; the others (``dia_dense[d] = -1``) by their
+    entries: rows ``dia_rows[k]`` (ascending), M and C ``dia_vals[k, 0]``, ``dia_vals[k, 1]``,
+    for k in ``dia_ptr[d]:dia_ptr[d + 1]``.
 
     The right-hand side of a step is M times the displacement predictor plus C times the
-    velocity predictor. By diagonals, each pass is a plain loop over consecutive rows that the
+    velocity predictor. A whole diagonal is one plain loop over consecutive rows that the
     compiler vectorises; the row sums add the same terms in the same order as a row-by-row
-    (CSR) product, columns ascending, so the result is the same bit for bit (a diagonal's zero
-    where a row has no entry adds an exact zero)."""
+    (CSR) product, diagonals (columns) ascending, so the result is the same bit for bit (a
+    whole diagonal's zero where a row has no entry adds an exact zero, and a sparse
+    diagonal's rows without an entry are the terms that would add one)."""
 
     dia_offsets: np.ndarray
+    dia_dense: np.ndarray
     dia_mc: np.ndarray
+    dia_ptr: np.ndarray
+    dia_rows: np.ndarray
+    dia_vals: np.ndarray
     force_T: np.ndarray
     band_lower: np.ndarray
     diag_inv: np.ndarray
@@ -394,7 +403,8 @@ def _integrate_steps(
     """
     dt, a0, a1, a2, a3, a4, a5, gamma = nm
     tol, maxit = newton
-    dia_offsets, dia_mc, force_T, band_lower, diag_inv, u_ref = track
+    dia_offsets, dia_dense, dia_mc, dia_ptr, dia_rows, dia_vals = track[:6]
+    force_T, band_lower, diag_inv, u_ref = track[6:]
     col_of_dof, col_first, col_ptr, col_val = comp
     MV, CV, KVinv, FV, wheel_dof, hertz_C, prescribed_P = veh
     c_dofs, c_N, c_offset, c_section, c_sleeper = contacts
@@ -439,6 +449,14 @@ def _integrate_steps(
     older = delta.copy()  # converged compressions one step further back
     vprev = np.empty(nVoid)
     aprev = np.empty(nVoid)
+    # each diagonal stored by its entries: those whose row and column are both active
+    sparse_lo = np.zeros(dia_offsets.size, dtype=np.int64)
+    sparse_hi = np.zeros(dia_offsets.size, dtype=np.int64)
+    for d in range(dia_offsets.size):
+        o = dia_offsets[d]
+        rows_d = dia_rows[dia_ptr[d] : dia_ptr[d + 1]]
+        sparse_lo[d] = dia_ptr[d] + np.searchsorted(rows_d, max(act_lo, act_lo - o))
+        sparse_hi[d] = dia_ptr[d] + np.searchsorted(rows_d, min(act_hi, act_hi - o))
     it_max = 0
     it_total = 0
 
@@ -457,13 +475,19 @@ def _integrate_steps(
             # are zero outside it); unsigned indices, as above, so the loop vectorises (a
             # negative offset wraps around modulo 2^64 and the sum lands on the column)
             o = dia_offsets[d]
+            o_u = np.uint64(o)
+            s_ = dia_dense[d]
+            if s_ < 0:
+                for k in range(sparse_lo[d], sparse_hi[d]):
+                    i = np.uint64(dia_rows[k])
+                    rhs[i] += dia_vals[k, 0] * pu_T[i + o_u] + dia_vals[k, 1] * pv_T[i + o_u]
+                continue
             i0 = max(act_lo, act_lo - o)
             i1 = min(act_hi, act_hi - o)
             if i0 >= i1:
                 continue
-            o_u = np.uint64(o)
-            m_d = dia_mc[d, 0]
-            c_d = dia_mc[d, 1]
+            m_d = dia_mc[s_, 0]
+            c_d = dia_mc[s_, 1]
             for i in range(np.uint64(i0), np.uint64(i1)):
                 rhs[i] += m_d[i] * pu_T[i + o_u] + c_d[i] * pv_T[i + o_u]
         for w in range(nW):
