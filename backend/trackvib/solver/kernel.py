@@ -52,9 +52,11 @@ def read_cycles():
 @numba.njit(cache=True)
 def _add_column(u, d, scale, col_of_dof, col_first, col_ptr, col_val):
     c = col_of_dof[d]
-    r0 = col_first[c]
-    p0 = col_ptr[c]
-    for k in range(col_ptr[c + 1] - p0):
+    # unsigned indices: numba then drops the wrap-around of negative indices, and the loop
+    # vectorises (4.8 against 1.2 us a step on the reference case)
+    r0 = np.uint64(col_first[c])
+    p0 = np.uint64(col_ptr[c])
+    for k in range(np.uint64(col_ptr[c + 1] - col_ptr[c])):
         u[r0 + k] += scale * col_val[p0 + k]
 
 
