@@ -55,6 +55,8 @@ def tiny_track(rng, damped: bool):
     M = np.diag(rng.uniform(10.0, 50.0, N_T))
     M[0, 1] = M[1, 0] = 2.0  # a consistent-mass-like coupling
     M[2, 5] = M[5, 2] = 1.5  # a coupling alone on its diagonal (stored by its entries)
+    i = np.arange(N_T - 2)
+    M[i, i + 2] = M[i + 2, i] = 0.5  # five whole diagonals: the kernel takes them in pairs
     C = 1e-4 * K + 0.5 * M if damped else np.zeros((N_T, N_T))
     return K, M, C
 

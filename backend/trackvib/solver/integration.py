@@ -129,11 +129,12 @@ def effective_block(track: TrackModel, nm: NewmarkConstants, lo: int, hi: int) -
     ).tocsr()
 
 
-# A diagonal of M and C with entries on at least this share of the rows is stored whole (one
-# vectorised pass); a sparser one by its entries (the ballast's shear coupling, 10 rows apart,
-# has one a bay). Assumed: chosen by timing the reference step (``bench/solver_bench.py
-# --profile``).
-DENSE_DIAGONAL_FILL = 0.3
+# A diagonal of M and C with entries on at least this share of the rows is stored whole (a
+# vectorised pass costs about 0.4 ns a row); a sparser one by its entries (about 2 ns each):
+# on the reference track the ballast's shear coupling (offsets +-10) and the rail-sleeper
+# couplings (+-5), one entry a bay. Assumed: chosen by timing the reference step
+# (``bench/solver_bench.py --profile``; 0.05 to 0.3 were not told apart).
+DENSE_DIAGONAL_FILL = 0.15
 
 
 def diagonals(M, C) -> tuple[np.ndarray, ...]:

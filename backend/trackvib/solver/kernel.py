@@ -306,6 +306,35 @@ def _rail_maxima(uT, u_ref, rail_dofs, rail_ptr, rail_max):
         rail_max[sec] = best
 
 
+@numba.njit(cache=True, inline="always")
+def _diagonal_pass(rhs, mc, pu, pv, o, i0, i1):
+    """``rhs[i] += M[i, i + o] pu[i + o] + C[i, i + o] pv[i + o]`` for rows i0:i1, from one
+    whole diagonal (``mc``: its M and C). Unsigned indices, so the loop vectorises."""
+    if i0 >= i1:
+        return
+    o_u = np.uint64(o)
+    m_d = mc[0]
+    c_d = mc[1]
+    for i in range(np.uint64(i0), np.uint64(i1)):
+        rhs[i] += m_d[i] * pu[i + o_u] + c_d[i] * pv[i + o_u]
+
+
+@numba.njit(cache=True, inline="always")
+def _diagonal_pair(rhs, mc1, mc2, pu, pv, o1, o2, i0, i1):
+    """Two ``_diagonal_pass`` es in one, the first diagonal's term added first (the same sums)."""
+    if i0 >= i1:
+        return
+    u1 = np.uint64(o1)
+    u2 = np.uint64(o2)
+    m1 = mc1[0]
+    c1 = mc1[1]
+    m2 = mc2[0]
+    c2 = mc2[1]
+    for i in range(np.uint64(i0), np.uint64(i1)):
+        r = rhs[i] + (m1[i] * pu[i + u1] + c1[i] * pv[i + u1])
+        rhs[i] = r + (m2[i] * pu[i + u2] + c2[i] * pv[i + u2])
+
+
 def record_held(
     state: State,
     track: TrackMatrices,
@@ -472,26 +501,35 @@ def _integrate_steps(
             pv_T[i] = a1 * uT[i] + a4 * vT[i] + a5 * aT[i]
         for i in range(lo, hi):
             rhs[i] = force_T[i]
-        for d in range(dia_offsets.size):
+        d = 0
+        while d < dia_offsets.size:
             # the rows i of the active range whose column i + o is in it too (the predictors
             # are zero outside it); unsigned indices, as above, so the loop vectorises (a
             # negative offset wraps around modulo 2^64 and the sum lands on the column)
             o = dia_offsets[d]
-            o_u = np.uint64(o)
             s_ = dia_dense[d]
             if s_ < 0:
+                o_u = np.uint64(o)
                 for k in range(sparse_lo[d], sparse_hi[d]):
                     i = np.uint64(dia_rows[k])
                     rhs[i] += dia_vals[k, 0] * pu_T[i + o_u] + dia_vals[k, 1] * pv_T[i + o_u]
+                d += 1
                 continue
             i0 = max(act_lo, act_lo - o)
             i1 = min(act_hi, act_hi - o)
-            if i0 >= i1:
+            if d + 1 < dia_offsets.size and dia_dense[d + 1] >= 0:
+                # two whole diagonals in one pass (rhs read and written once): the rows both
+                # reach add the first's term, then the second's, as two passes would
+                o2 = dia_offsets[d + 1]
+                j0 = max(act_lo, act_lo - o2)  # j0 <= i0 and j1 <= i1: o2 > o
+                j1 = min(act_hi, act_hi - o2)
+                _diagonal_pass(rhs, dia_mc[dia_dense[d + 1]], pu_T, pv_T, o2, j0, min(i0, j1))
+                _diagonal_pair(rhs, dia_mc[s_], dia_mc[dia_dense[d + 1]], pu_T, pv_T, o, o2, i0, j1)
+                _diagonal_pass(rhs, dia_mc[s_], pu_T, pv_T, o, max(i0, j1), i1)
+                d += 2
                 continue
-            m_d = dia_mc[s_, 0]
-            c_d = dia_mc[s_, 1]
-            for i in range(np.uint64(i0), np.uint64(i1)):
-                rhs[i] += m_d[i] * pu_T[i + o_u] + c_d[i] * pv_T[i + o_u]
+            _diagonal_pass(rhs, dia_mc[s_], pu_T, pv_T, o, i0, i1)
+            d += 1
         for w in range(nW):
             if wheel_dof[w] < 0:
                 for q in range(4):
