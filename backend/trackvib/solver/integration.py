@@ -116,19 +116,6 @@ def effective_matrix(track: TrackModel, nm: NewmarkConstants) -> sp.csr_matrix:
     return (track.stiffness + nm.a0 * track.mass + nm.a1 * track.damping).tocsr()
 
 
-def effective_block(track: TrackModel, nm: NewmarkConstants, lo: int, hi: int) -> sp.csr_matrix:
-    """The Newmark effective matrix of the DOFs ``lo:hi`` only (a moving segment's active
-    block): the same entries as ``effective_matrix(track, nm)[lo:hi, lo:hi]``, without
-    forming the whole track's."""
-
-    def block(A: sp.csr_matrix) -> sp.csr_matrix:
-        return A[lo:hi, lo:hi]
-
-    return (
-        block(track.stiffness) + nm.a0 * block(track.mass) + nm.a1 * block(track.damping)
-    ).tocsr()
-
-
 # A diagonal of M and C with entries on at least this share of the rows is stored whole (a
 # vectorised pass costs about 0.4 ns a row); a sparser one by its entries (about 2 ns each):
 # on the reference track the ballast's shear coupling (offsets +-10) and the rail-sleeper
@@ -346,16 +333,18 @@ def run_segments(model: Model) -> tuple[Segment, ...] | None:
 def segment_inputs(
     model: Model,
     whole: KernelInputs,
+    effective: sp.csr_matrix,
     seg: Segment,
     uT: np.ndarray,
     progress: Callable[[float], None] | None = None,
 ) -> KernelInputs:
-    """The kernel inputs of one segment: the active block's factor and compliance columns, the
-    held DOFs' load on it, and the rail nodes and voids inside it. ``progress(fraction of the
-    columns)`` is called after the factorisation and every 256 compliance columns."""
+    """The kernel inputs of one segment: the active block of the track's ``effective`` matrix
+    (``effective_matrix``) with its factor and compliance columns, the held DOFs' load on it,
+    and the rail nodes and voids inside it. ``progress(fraction of the columns)`` is called
+    after the factorisation and every 256 compliance columns."""
     a = seg.active
     lo, hi = a.dof_lo, a.dof_hi
-    matrix = effective_block(model.track, whole.nm, lo, hi)
+    matrix = effective[lo:hi, lo:hi]
     key = block_key(matrix)
     block = shared_factor(key, lambda: factorize(matrix))
     if progress is not None:
@@ -369,7 +358,11 @@ def segment_inputs(
     void_index = np.flatnonzero(in_block)
     vs = whole.voids.void_s[void_index]
     vb = whole.voids.void_b[void_index]
-    dofs = np.unique(np.concatenate([contact, vs, vb[vb >= 0]])).astype(np.int64)
+    used = np.zeros(track.n_dofs, dtype=bool)  # the sorted distinct DOFs, without a sort
+    used[contact] = True
+    used[vs] = True
+    used[vb[vb >= 0]] = True
+    dofs = np.flatnonzero(used).astype(np.int64)
     comp = Compliance(*shared_columns(block, dofs, track.n_dofs, key, progress, offset=lo))
     sl_void = -np.ones_like(whole.support.sl_void)
     for j, v in enumerate(void_index):
@@ -559,6 +552,9 @@ class _Plan:
     n_active: int
     share: float
     state: State
+    # the whole track's effective matrix, that the moving segments take their blocks from
+    # (None for the whole track: its factor is in ``whole``)
+    effective: sp.csr_matrix | None
 
 
 def _plan(model: Model, progress: Callable[[float], None] | None) -> _Plan:
@@ -584,11 +580,14 @@ def _plan(model: Model, progress: Callable[[float], None] | None) -> _Plan:
         whole = kernel_inputs(model, lambda f: setup_progress(0.1 + 0.9 * f))
         moving = False
         segments = (Segment(0, res.n_steps, whole.active),)
+        effective = None
     else:
         moving = True
-        whole = _inputs(model, run_constants(model), EMPTY_FACTOR, EMPTY_COMPLIANCE)
+        nm = run_constants(model)
+        whole = _inputs(model, nm, EMPTY_FACTOR, EMPTY_COMPLIANCE)
+        effective = effective_matrix(model.track, nm)
     setup_progress(1.0)
-    return _Plan(segments, moving, whole, n_active, share, state)
+    return _Plan(segments, moving, whole, n_active, share, state, effective)
 
 
 def _chunk_size(res: Resolved, chunk_steps: int | None) -> int:
@@ -618,7 +617,7 @@ def _segment_setup(
     if checkpoint is not None:
         checkpoint(1.0)
     hold_outside(state, seg.active)
-    ki = segment_inputs(model, plan.whole, seg, state.uT, checkpoint)
+    ki = segment_inputs(model, plan.whole, plan.effective, seg, state.uT, checkpoint)
     seg_env = scanning(env, in_range(track.n_dofs, seg.active.dof_lo, seg.active.dof_hi))
     seg_state = voids_of(state, ki.void_index, plan.whole.void_index.size)
     return ki, seg_env, seg_state
