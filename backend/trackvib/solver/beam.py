@@ -7,6 +7,7 @@ Mass matrices are consistent; the Timoshenko one includes rotary inertia.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(5)
@@ -19,22 +20,35 @@ def shear_parameter(EI: float, kappa_GA: float | None, length_m: float) -> float
     return 0.0 if kappa_GA is None else 12.0 * EI / (kappa_GA * length_m**2)
 
 
+@numba.njit(cache=True, inline="always")
+def shape_values(xi: float, length_m: float, phi: float) -> tuple[float, float, float, float]:
+    """The four deflection shape functions (w1, t1, w2, t2) at one xi in [0, 1] of an element
+    of ``length_m`` and shear parameter ``phi`` (compiled: the contact tables evaluate them
+    at every step and wheel)."""
+    d = 1.0 / (1.0 + phi)
+    x2 = xi * xi
+    x3 = xi * xi * xi
+    return (
+        d * (2 * x3 - 3 * x2 - phi * xi + 1 + phi),
+        length_m * d * (x3 - (2 + phi / 2) * x2 + (1 + phi / 2) * xi),
+        -d * (2 * x3 - 3 * x2 - phi * xi),
+        length_m * d * (x3 - (1 - phi / 2) * x2 - (phi / 2) * xi),
+    )
+
+
+@numba.njit(cache=True)
+def _deflection_shapes(xi, length_m, phi, out):
+    for k in range(xi.size):
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = shape_values(xi[k], length_m[k], phi[k])
+
+
 def deflection_shape(xi: np.ndarray, length_m, phi) -> np.ndarray:
     """Deflection shape functions N(xi), xi in [0, 1]; returns (..., 4) for (w1, t1, w2, t2)."""
-    xi = np.asarray(xi, dtype=float)
-    L = np.asarray(length_m, dtype=float)
-    p = np.asarray(phi, dtype=float)
-    d = 1.0 / (1.0 + p)
-    x2, x3 = xi * xi, xi * xi * xi
-    return np.stack(
-        [
-            d * (2 * x3 - 3 * x2 - p * xi + 1 + p),
-            L * d * (x3 - (2 + p / 2) * x2 + (1 + p / 2) * xi),
-            -d * (2 * x3 - 3 * x2 - p * xi),
-            L * d * (x3 - (1 - p / 2) * x2 - (p / 2) * xi),
-        ],
-        axis=-1,
-    )
+    args = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xi, length_m, phi)))
+    flat = [np.ascontiguousarray(a).ravel() for a in args]
+    out = np.empty((flat[0].size, 4))
+    _deflection_shapes(*flat, out)
+    return out.reshape((*args[0].shape, 4))
 
 
 def rotation_shape(xi: np.ndarray, length_m: float, phi: float) -> np.ndarray:

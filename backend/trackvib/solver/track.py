@@ -10,11 +10,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 
 from .assembly import assemble
-from .beam import deflection_shape
+from .beam import shape_values
 from .mesh import build_mesh, props_at, rail_nodes, sleeper_positions, track_start_m
 from .properties import Region, TrackProperties, Void
 
@@ -67,21 +68,42 @@ class TrackModel:
     def locate(self, x_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rail DOFs (..., 4) and shape-function values (..., 4) at positions x_m."""
         x = np.asarray(x_m, dtype=float)
-        e = np.clip(
-            np.searchsorted(self.node_x_m, x, side="right") - 1, 0, self.element_nodes.shape[0] - 1
-        )
-        n1, n2 = self.element_nodes[e, 0], self.element_nodes[e, 1]
-        L = self.element_length_m[e]
-        xi = np.clip((x - self.node_x_m[n1]) / L, 0.0, 1.0)
-        N = deflection_shape(xi, L, self.element_phi[e])
-        dofs = np.stack(
-            [self.rail_w_dof[n1], self.rail_t_dof[n1], self.rail_w_dof[n2], self.rail_t_dof[n2]],
-            axis=-1,
+        dofs = np.empty((*x.shape, 4), dtype=np.int64)
+        N = np.empty((*x.shape, 4))
+        _locate(
+            np.ascontiguousarray(x).ravel(),
+            self.node_x_m,
+            np.ascontiguousarray(self.element_nodes, dtype=np.int64),
+            self.element_length_m,
+            self.element_phi,
+            np.ascontiguousarray(self.rail_w_dof, dtype=np.int64),
+            np.ascontiguousarray(self.rail_t_dof, dtype=np.int64),
+            dofs.reshape(-1, 4),
+            N.reshape(-1, 4),
         )
         return dofs, N
 
     def nearest_sleeper(self, x_m: float) -> int:
         return int(np.argmin(np.abs(self.sleeper_x_m - x_m)))
+
+
+@numba.njit(cache=True)
+def _locate(x, node_x, element_nodes, element_length, element_phi, rail_w, rail_t, dofs, N):
+    """``TrackModel.locate`` on a flat array of positions (compiled: the contact tables are
+    every step's wheels, hundreds of thousands of positions on a study window)."""
+    idx = np.searchsorted(node_x, x, side="right")
+    last = element_nodes.shape[0] - 1
+    for k in range(x.size):
+        e = min(max(idx[k] - 1, 0), last)
+        n1 = element_nodes[e, 0]
+        n2 = element_nodes[e, 1]
+        L = element_length[e]
+        xi = min(max((x[k] - node_x[n1]) / L, 0.0), 1.0)
+        N[k, 0], N[k, 1], N[k, 2], N[k, 3] = shape_values(xi, L, element_phi[e])
+        dofs[k, 0] = rail_w[n1]
+        dofs[k, 1] = rail_t[n1]
+        dofs[k, 2] = rail_w[n2]
+        dofs[k, 3] = rail_t[n2]
 
 
 def assemble_track(
