@@ -116,6 +116,42 @@ def effective_matrix(track: TrackModel, nm: NewmarkConstants) -> sp.csr_matrix:
     return (track.stiffness + nm.a0 * track.mass + nm.a1 * track.damping).tocsr()
 
 
+def effective_block(track: TrackModel, nm: NewmarkConstants, lo: int, hi: int) -> sp.csr_matrix:
+    """The Newmark effective matrix of the DOFs ``lo:hi`` only: the same entries as
+    ``effective_matrix(track, nm)[lo:hi, lo:hi]``, without forming the whole track's."""
+
+    def block(A: sp.csr_matrix) -> sp.csr_matrix:
+        return A[lo:hi, lo:hi]
+
+    return (
+        block(track.stiffness) + nm.a0 * block(track.mass) + nm.a1 * block(track.damping)
+    ).tocsr()
+
+
+# A span of the track whose effective matrix the moving segments slice their blocks from is
+# this many times the largest active block: forming a block costs about six times slicing one
+# (0.53 against 0.09 ms on a 1,440-DOF block), and the segments' blocks overlap. Assumed.
+SPAN_BLOCKS = 4
+
+
+def block_source(
+    track: TrackModel, nm: NewmarkConstants, span_dofs: int
+) -> Callable[[int, int], sp.csr_matrix]:
+    """``blocks(lo, hi)``: the effective matrix of the DOFs ``lo:hi`` (``effective_block``),
+    sliced from that of a span of at least ``span_dofs`` DOFs from ``lo``, formed when a block
+    leaves the last span (so the set-up stays in proportion to the window, not the track)."""
+    span: dict[str, object] = {"lo": 0, "hi": 0, "matrix": None}
+
+    def blocks(lo: int, hi: int) -> sp.csr_matrix:
+        if span["matrix"] is None or lo < span["lo"] or hi > span["hi"]:
+            span_hi = min(track.n_dofs, max(hi, lo + span_dofs))
+            span.update(lo=lo, hi=span_hi, matrix=effective_block(track, nm, lo, span_hi))
+        o = span["lo"]
+        return span["matrix"][lo - o : hi - o, lo - o : hi - o]
+
+    return blocks
+
+
 # A diagonal of M and C with entries on at least this share of the rows is stored whole (a
 # vectorised pass costs about 0.4 ns a row); a sparser one by its entries (about 2 ns each):
 # on the reference track the ballast's shear coupling (offsets +-10) and the rail-sleeper
@@ -333,18 +369,18 @@ def run_segments(model: Model) -> tuple[Segment, ...] | None:
 def segment_inputs(
     model: Model,
     whole: KernelInputs,
-    effective: sp.csr_matrix,
+    blocks: Callable[[int, int], sp.csr_matrix],
     seg: Segment,
     uT: np.ndarray,
     progress: Callable[[float], None] | None = None,
 ) -> KernelInputs:
-    """The kernel inputs of one segment: the active block of the track's ``effective`` matrix
-    (``effective_matrix``) with its factor and compliance columns, the held DOFs' load on it,
-    and the rail nodes and voids inside it. ``progress(fraction of the columns)`` is called
-    after the factorisation and every 256 compliance columns."""
+    """The kernel inputs of one segment: the active block of the track's effective matrix
+    (``blocks``, from ``block_source``) with its factor and compliance columns, the held DOFs'
+    load on it, and the rail nodes and voids inside it. ``progress(fraction of the columns)``
+    is called after the factorisation and every 256 compliance columns."""
     a = seg.active
     lo, hi = a.dof_lo, a.dof_hi
-    matrix = effective[lo:hi, lo:hi]
+    matrix = blocks(lo, hi)
     key = block_key(matrix)
     block = shared_factor(key, lambda: factorize(matrix))
     if progress is not None:
@@ -552,9 +588,9 @@ class _Plan:
     n_active: int
     share: float
     state: State
-    # the whole track's effective matrix, that the moving segments take their blocks from
-    # (None for the whole track: its factor is in ``whole``)
-    effective: sp.csr_matrix | None
+    # where the moving segments take their effective blocks from (``block_source``; None for
+    # the whole track: its factor is in ``whole``)
+    blocks: Callable[[int, int], sp.csr_matrix] | None
 
 
 def _plan(model: Model, progress: Callable[[float], None] | None) -> _Plan:
@@ -580,14 +616,14 @@ def _plan(model: Model, progress: Callable[[float], None] | None) -> _Plan:
         whole = kernel_inputs(model, lambda f: setup_progress(0.1 + 0.9 * f))
         moving = False
         segments = (Segment(0, res.n_steps, whole.active),)
-        effective = None
+        blocks = None
     else:
         moving = True
         nm = run_constants(model)
         whole = _inputs(model, nm, EMPTY_FACTOR, EMPTY_COMPLIANCE)
-        effective = effective_matrix(model.track, nm)
+        blocks = block_source(model.track, nm, SPAN_BLOCKS * n_active)
     setup_progress(1.0)
-    return _Plan(segments, moving, whole, n_active, share, state, effective)
+    return _Plan(segments, moving, whole, n_active, share, state, blocks)
 
 
 def _chunk_size(res: Resolved, chunk_steps: int | None) -> int:
@@ -617,7 +653,7 @@ def _segment_setup(
     if checkpoint is not None:
         checkpoint(1.0)
     hold_outside(state, seg.active)
-    ki = segment_inputs(model, plan.whole, plan.effective, seg, state.uT, checkpoint)
+    ki = segment_inputs(model, plan.whole, plan.blocks, seg, state.uT, checkpoint)
     seg_env = scanning(env, in_range(track.n_dofs, seg.active.dof_lo, seg.active.dof_hi))
     seg_state = voids_of(state, ki.void_index, plan.whole.void_index.size)
     return ki, seg_env, seg_state
