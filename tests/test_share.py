@@ -163,6 +163,21 @@ def test_a_full_store_drops_columns_before_the_track():
     assert s.get("columns", "0") is None and s.get("columns", "2") == "columns"
 
 
+def test_a_full_store_drops_an_older_windows_track_before_the_shared_columns():
+    """The windows of a study come one after another, each with its own track, while the
+    factors and columns of equal stretches serve them all: a full store drops the older
+    tracks (the least recently used first) and keeps the latest track and the columns."""
+    s = share.PreparedStore(max_bytes=1000, max_entries=10)
+    s.put("columns", "shared", "columns", 200)
+    for w in range(3):
+        s.put("track", f"w{w}", f"track {w}", 300)
+        assert s.get("columns", "shared") == "columns"  # each window's segments use them
+    s.put("factor", "f", "a factor", 300)
+    assert s.get("track", "w0") is None and s.get("track", "w1") is None
+    assert s.get("track", "w2") == "track 2" and s.get("columns", "shared") == "columns"
+    assert s.get("factor", "f") == "a factor"
+
+
 def test_the_whole_track_shares_its_factor_and_columns_too(store):
     """Without the moving window (the whole track integrated) the second sample takes the
     whole track's factor and compliance columns from the store, bit for bit."""

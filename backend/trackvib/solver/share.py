@@ -79,12 +79,19 @@ class PreparedStore:
                 self._evict_one()
 
     def _evict_one(self) -> None:
-        """Drop the least recently used piece of the cheapest kind held (columns before
-        factors before tracks: a run's own segments fill the store after its track, which the
+        """Drop an older window's track if one is held (the least recently used of the tracks
+        but the latest: the study's windows come one after another, and each has its own
+        track, while the factors and columns of equal stretches of track serve them all);
+        else the least recently used piece of the cheapest kind held (columns before factors
+        before tracks: a run's own segments fill the store after its track, which the
         window's next run, of another vehicle or speed, still shares). Under the lock."""
-        held = {kind for kind, _ in self._items}
-        kind = next((k for k in EVICTION_ORDER if k in held), None)
-        key = next(k for k in self._items if kind is None or k[0] == kind)
+        tracks = [k for k in self._items if k[0] == "track"]
+        if len(tracks) > 1:
+            key = tracks[0]
+        else:
+            held = {kind for kind, _ in self._items}
+            kind = next((k for k in EVICTION_ORDER if k in held), None)
+            key = next(k for k in self._items if kind is None or k[0] == kind)
         _, size = self._items.pop(key)
         self._bytes -= size
 
