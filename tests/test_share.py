@@ -194,11 +194,12 @@ def test_the_whole_track_shares_its_factor_and_columns_too(store):
 
 
 def test_equal_stretches_of_track_share_their_factors_bit_for_bit(store):
-    """The segments of a uniform track, and of another window further along the line, are
-    equal blocks wherever they lie (element lengths to the picometre: mesh.LENGTH_DECIMALS):
-    they share a few factors and their compliance columns, and change no result."""
+    """The segments of a uniform track, and of another window far along the line (87 km on,
+    where the doubles' spacing is 1.5e-11 m), are equal blocks wherever they lie (element
+    lengths to the nanometre: mesh.LENGTH_DECIMALS): they share a few factors and their
+    compliance columns, and change no result."""
     run = {"track_length_m": 600.0, "duration_s": 6.0, "speed_kmh": 300.0, "time_step_s": 4e-4}
-    further = {**run, "track_start_m": 1234.5, "monitored_points_m": [1294.5]}
+    further = {**run, "track_start_m": 87654.5, "monitored_points_m": [87714.5]}
     scenarios = [_sample(1, **run), _sample(1, **further)]
     share.set_sharing(False)
     unshared = [_result(s) for s in scenarios]
@@ -208,7 +209,7 @@ def test_equal_stretches_of_track_share_their_factors_bit_for_bit(store):
     segments = stats["misses"]["factor"] + stats["hits"].get("factor", 0)
     assert segments >= 20
     assert stats["misses"]["factor"] <= segments // 3  # first, last and a few phases
-    second = _result(scenarios[1])  # the same track 1234.5 m further on: every block known
+    second = _result(scenarios[1])  # the same track 87 km further on: every block known
     after = share.cache_stats()
     assert _delta(stats, after, "misses")["factor"] == 0
     assert _delta(stats, after, "hits")["factor"] == segments

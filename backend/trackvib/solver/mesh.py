@@ -14,11 +14,14 @@ import numpy as np
 
 from .properties import Region, TrackProperties
 
-# Element lengths are kept to the picometre (chosen): the differences of the node chainages
-# vary in their last bits with the chainage, rounded they are equal bit for bit for equal bays
+# Element lengths are kept to the nanometre (chosen): the differences of the node chainages
+# vary in their last bits with the chainage (by up to about 1e-12 m at 5 km and 1.5e-11 m at
+# 100 km, the spacing of doubles there), rounded they are equal bit for bit for equal bays
 # anywhere on the line, so equal stretches of track assemble equal matrices and the moving
-# window's segments share their factors (integration.block_key). 1e-12 m changes no figure.
-LENGTH_DECIMALS = 12
+# window's segments share their factors (integration.block_key). To the picometre, the
+# windows past about 4 km of chainage stopped sharing. 1e-9 m moves a result by at most a
+# unit of its last reported digit.
+LENGTH_DECIMALS = 9
 
 
 def props_at(regions: list[Region], x: float) -> TrackProperties:
