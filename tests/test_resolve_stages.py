@@ -168,3 +168,22 @@ def test_merge_module_takes_no_function_from_resolve():
     tree = ast.parse(Path(merge.__file__).read_text())
     mods = [n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
     assert "resolve" not in mods and "trackvib.solver.resolve" not in mods
+
+
+def test_a_time_step_that_divides_the_duration_is_kept_to_the_last_bit():
+    """A duration that is a whole number of the automatic (or given) step keeps that step
+    exactly, although ``duration / n_steps`` differs from it in the last bit for some such
+    durations (whole milliseconds, as a study's windows last); otherwise the step is
+    shortened to divide the duration."""
+    base = {"vehicle": "manchester-coach", "track": "zhai-2004", "speed_kmh": 120.0}
+    base["track_length_m"] = 400.0  # room for the 8 s run below
+    auto = resolve.resolve(parse_scenario({**base, "duration_s": 0.1})).time_step_s
+    for given, step in ((None, auto), (2e-4, 2e-4)):
+        ms = (m * 1e-3 for m in range(1, 20000))
+        duration = next(d for d in ms if d / round(d / step) != step)  # the last bit differs
+        extra = {} if given is None else {"time_step_s": given}
+        res = resolve.resolve(parse_scenario({**base, **extra, "duration_s": duration}))
+        assert res.n_steps == round(duration / step) and res.time_step_s == step
+    odd = resolve.resolve(parse_scenario({**base, "duration_s": 0.1 + auto / 3}))
+    assert odd.time_step_s < auto
+    assert odd.n_steps * odd.time_step_s == pytest.approx(0.1 + auto / 3)

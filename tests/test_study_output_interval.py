@@ -31,7 +31,17 @@ def test_output_interval_changes_no_maximum_or_envelope():
         study.window_scenario(window, extra={"output_interval_s": WINDOW_OUTPUT_INTERVAL_S}, **kw)
     ).to_dict()
     assert len(thin["histories"]["time_s"]) * 5 < len(full["histories"]["time_s"])
-    assert thin["sections"] == full["sections"]
+    # the same to the 8 significant digits the result is written with: the runs are cut into
+    # chunks of whole output intervals, and the contact Newton starts a chunk from the last
+    # compressions without their trend (kernel.py: ``older``), within its tolerance
+    assert len(thin["sections"]) == len(full["sections"])
+    for a, b in zip(thin["sections"], full["sections"], strict=True):
+        assert a.keys() == b.keys()
+        for key, value in a.items():
+            if isinstance(value, float):
+                assert value == pytest.approx(b[key], rel=1e-6), key
+            else:
+                assert value == b[key], key
     for key in ("rail_deflection_mm", "wheel_rail_force_max_kN", "ballast_pressure_kPa"):
         a, b = (np.array(e["envelopes"][key], dtype=float) for e in (thin, full))  # None: NaN
         assert np.isfinite(b).sum() > 10

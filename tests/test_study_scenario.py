@@ -16,6 +16,7 @@ from trackvib.study import (
     plan_windows,
     window_scenario,
 )
+from trackvib.study.scenario import DURATION_GRID_S
 
 SOFT = {"ballast": {"stiffness_N_per_m": 3.0e7}}
 SECTIONS = [
@@ -159,8 +160,30 @@ def test_one_plan_for_every_run_of_a_study():
         # this run's own placement: last wheel boundary_m from the rail start, and tail_m
         # past the own stretch at the end
         assert x[0, -1] == pytest.approx(w.model_from_m + own.boundary_m)
-        assert x[-1, -1] == pytest.approx(w.to_m + own.tail_m, abs=speed / 3.6 * 4e-4)
+        # (within a step and the whole milliseconds a window's run lasts)
+        grid = DURATION_GRID_S + 4e-4
+        assert x[-1, -1] == pytest.approx(w.to_m + own.tail_m, abs=speed / 3.6 * grid)
     # a window planned for the coach alone is too short for the locomotive
     short = plan_windows(1000.0, 1400.0, coach, 200.0).windows[0]
     with pytest.raises(ValueError, match="this run needs"):
         window_scenario(short, track=TRACK, sections=SECTIONS, vehicle="cc2600", speed_kmh=80)
+
+
+@pytest.mark.parametrize("vehicle, speed", [(VEHICLE, 120), ("cc2600", 80)])
+def test_the_windows_of_a_run_get_the_same_automatic_time_step(vehicle, speed):
+    """Each window's run lasts a whole number of milliseconds, so the automatic time step
+    divides it and is kept to the last bit (not shortened to divide each window's own
+    duration): the windows' effective matrices are then equal on equal track, and shared."""
+    margins = combined([margins_for(TRACK, SECTIONS, v, 120) for v in (VEHICLE, "cc2600")])
+    windows = plan_windows(1000.0, 1400.0, margins, 100.0).windows
+    steps = set()
+    for w in windows:
+        sc = window_scenario(w, track=TRACK, sections=SECTIONS, vehicle=vehicle, speed_kmh=speed)
+        res = resolve(parse_scenario(sc))
+        n = sc["duration_s"] / DURATION_GRID_S
+        assert abs(n - round(n)) < 1e-9
+        # the automatic step: that of the same run with the duration chosen by the solver
+        auto = resolve(parse_scenario({**sc, "duration_s": None})).time_step_s
+        assert res.time_step_s == auto
+        steps.add(res.time_step_s)
+    assert len(windows) == 4 and len(steps) == 1

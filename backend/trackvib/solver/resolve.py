@@ -796,11 +796,16 @@ def _auto_duration(
 
 def _steps(s: Scenario, duration: float, dt: float) -> tuple[int, float]:
     """(n_steps, time_step_s) of a given duration: the automatic step shortened to divide it,
-    or the given step adjusted to the nearest whole number of steps."""
+    or the given step adjusted to the nearest whole number of steps; a step that divides the
+    duration (to 1e-9 of it) is kept as it is, to the last bit (``duration / n_steps`` may
+    differ from it in the last bit: runs of other durations, such as a study's windows, then
+    get the same step, and so the same effective matrices to share)."""
     if s.time_step_s is None:
         n_steps = max(1, math.ceil(duration / dt * (1 - 1e-9)))
     else:
         n_steps = max(1, round(duration / dt))
+    if abs(n_steps * dt - duration) <= 1e-9 * duration:
+        return n_steps, dt
     return n_steps, duration / n_steps
 
 

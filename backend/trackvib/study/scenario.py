@@ -27,6 +27,19 @@ RUN_IN_PROFILE_LABELS = {"flat": "flat taper", "mirrored": "mirrored recording"}
 TAPER_SPACING_M = 0.25
 
 
+# A window's run lasts a whole number of these (rounded up: the leading wheel runs at most
+# 1 ms further, into the boundary margin ahead): every automatic time step, a plain value of
+# at most 2.5e-4 s (1, 2, 2.5 or 5 times a power of ten), divides it, so the windows of a run
+# get the same step, not each one shortened to divide its own duration, and the same
+# effective matrices: their segments share factors (solver/share.py). Chosen.
+DURATION_GRID_S = 1e-3
+
+
+def _whole_grid_steps(duration_s: float) -> float:
+    """``duration_s`` rounded up to a whole number of DURATION_GRID_S, s."""
+    return math.ceil(duration_s / DURATION_GRID_S * (1 - 1e-12)) * DURATION_GRID_S
+
+
 @dataclass(frozen=True)
 class RecordedProfile:
     """A recorded longitudinal level along the line: chainage (m, increasing) and level (mm,
@@ -211,7 +224,7 @@ def window_scenario(
         ],
         "speed_kmh": speed_kmh,
         "start_position_m": start,
-        "duration_s": (end - start) / v,
+        "duration_s": _whole_grid_steps((end - start) / v),
     }
     if isinstance(irregularity, RecordedProfile):
         if not irregularity.covers(window.from_m, window.to_m):
