@@ -65,13 +65,15 @@ def partial_limit_set(body: dict[str, Any]) -> dict[str, Any]:
 
 
 def long_scenario(duration_s: float = 4.0, speed_kmh: float = 50) -> dict[str, Any]:
-    """A few seconds of solver time: long enough to watch progress, cancel or kill it."""
+    """A few seconds of solver time: long enough to watch progress, cancel or kill it (a step
+    of 5e-5 s: with 1e-4 s, 3 s of run took 0.6 s once the solver's step got faster, and two
+    such jobs no longer ran at the same time)."""
     return {
         **QUICK,
         "track_length_m": 120,
         "duration_s": duration_s,
         "speed_kmh": speed_kmh,
-        "time_step_s": 1e-4,
+        "time_step_s": 5e-5,
         "sections": [
             # the load starts at 10 m and travels >= 30 m: T-OK and T-WEAK are assessed
             {"id": "T-OK", "label": "good track", "start_m": 10, "end_m": 25},

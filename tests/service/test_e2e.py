@@ -35,7 +35,8 @@ def service(request, tmp_path_factory):
 
 def test_submit_progress_result_checks_alerts_acknowledge_resolve(service):
     c = service.client
-    job = service.submit(long_scenario(3.0), label="whole-path")
+    scenario = long_scenario(3.0)
+    job = service.submit(scenario, label="whole-path")
     assert job["status"] == "queued" and job["sections"] == ["T-OK", "T-WEAK", "T-END"]
 
     seen: list[float] = []
@@ -56,7 +57,7 @@ def test_submit_progress_result_checks_alerts_acknowledge_resolve(service):
     assert res["summary"]["max_rail_deflection_mm"] > 0
     assert {s["id"] for s in res["sections"]} == {"T-OK", "T-WEAK", "T-END"}
     assert res["inputs"]["track_length_m"] == 120 and len(res["inputs"]["sleeper_x_m"]) > 100
-    assert res["run"]["steps"] == 30_000
+    assert res["run"]["steps"] == round(scenario["duration_s"] / scenario["time_step_s"])
     # one check per section and registered quantity (the default set holds them all)
     quantities = {
         q["name"] for q in c.get("/quantities").json()["items"] if q["applies_to"] == "response"

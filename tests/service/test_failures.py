@@ -65,7 +65,8 @@ def test_service_crash_requeues_running_jobs_and_loses_nothing(fresh_db):
         before = svc.submit(QUICK, label="before-crash")
         assert svc.wait_done(before["id"])["status"] == "succeeded"
         alerts_before = svc.client.get("/alerts").json()["total"]
-        running = [svc.submit(long_scenario(3.0), label="crash") for _ in range(2)]
+        # long enough that both run at once whichever worker starts first
+        running = [svc.submit(long_scenario(8.0, speed_kmh=20), label="crash") for _ in range(2)]
         queued = svc.submit(QUICK, label="crash-queued")
         wait_for(
             "both long jobs to run",
