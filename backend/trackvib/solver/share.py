@@ -33,7 +33,8 @@ import scipy.sparse as sp
 # (service/core/queue/worker.py)
 MAX_BYTES = 128 * 2**20
 MAX_ENTRIES = 256
-# the kinds evicted first when the store is full
+# the kinds evicted first when the store is full, once the older windows' tracks are gone
+# (``PreparedStore._evict_one``)
 EVICTION_ORDER = ("columns", "factor", "track")
 
 
